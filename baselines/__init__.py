@@ -1,0 +1,1 @@
+"""Baseline planners (OMPL) behind the lazymapf planner interface."""

@@ -1,0 +1,1 @@
+"""lazymapf: fast multi-manipulator motion planning (CBLS)."""

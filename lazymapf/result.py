@@ -1,0 +1,96 @@
+"""Result types shared by every planner: single-arm searches, CBS/CBLS and baselines."""
+
+from __future__ import annotations
+
+import enum
+from dataclasses import asdict, dataclass, field
+
+import numpy as np
+
+
+class Status(str, enum.Enum):
+    SOLVED = "solved"
+    TIMEOUT = "timeout"
+    NO_SOLUTION = "no_solution"
+
+    def __str__(self) -> str:
+        return self.value
+
+
+@dataclass
+class Stats:
+    """Work counters. ``edge_evaluations`` counts real motion checks, never cache hits."""
+
+    edge_evaluations: int = 0
+    cache_hits: int = 0
+    vertex_expansions: int = 0
+    queue_operations: int = 0
+    ct_nodes: int = 0
+    config_checks: int = 0
+    pair_checks: int = 0
+    pair_cache_hits: int = 0
+    time_s: float = 0.0
+
+    def add(self, other: "Stats") -> None:
+        for k, v in asdict(other).items():
+            setattr(self, k, getattr(self, k) + v)
+
+    def as_dict(self) -> dict:
+        return asdict(self)
+
+
+@dataclass
+class SearchResult:
+    """A single-arm search answer on a query graph.
+
+    ``vertices`` are query-graph vertex ids, one per time step (a repeated id is
+    a wait); ``configs`` the matching configurations, shape (len(vertices), dof).
+    """
+
+    status: Status
+    vertices: list[int] = field(default_factory=list)
+    configs: np.ndarray = field(default_factory=lambda: np.zeros((0, 0)))
+    cost: float = float("inf")
+    stats: Stats = field(default_factory=Stats)
+
+    @property
+    def solved(self) -> bool:
+        return self.status is Status.SOLVED
+
+
+@dataclass
+class Plan:
+    """A multi-arm answer in the semantics of DESIGN.md.
+
+    ``paths[i]`` has shape (K, dof_i) and every arm has the same K: waypoint k
+    is the arm's configuration at time step k.
+    """
+
+    status: Status
+    planner: str
+    eps: float
+    paths: list[np.ndarray]
+    cost: float
+    time_s: float
+    stats: Stats = field(default_factory=Stats)
+    extra: dict = field(default_factory=dict)
+
+    @property
+    def solved(self) -> bool:
+        return self.status is Status.SOLVED
+
+    def to_json(self, robot_names: list[str]) -> dict:
+        out = {
+            "status": str(self.status),
+            "planner": self.planner,
+            "eps": float(self.eps),
+            "time_s": float(self.time_s),
+            "cost": float(self.cost) if np.isfinite(self.cost) else None,
+            "arms": [
+                {"robot": name, "path": np.asarray(p, dtype=float).tolist()}
+                for name, p in zip(robot_names, self.paths)
+            ],
+            "stats": self.stats.as_dict(),
+        }
+        out.update(self.extra)
+        return out

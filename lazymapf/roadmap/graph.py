@@ -1,0 +1,175 @@
+"""Roadmap arrays (CSR adjacency) and query graphs that attach a start and a goal."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from functools import cached_property
+
+import numpy as np
+from scipy.spatial import cKDTree
+
+from ..metric import l1_to
+
+
+@dataclass(eq=False)
+class Roadmap:
+    """An undirected roadmap as numpy arrays.
+
+    ``vertices`` (N, dof); neighbours of vertex v are
+    ``indices[indptr[v]:indptr[v+1]]`` with L1 lengths ``lengths[...]``. Every
+    undirected edge is stored in both directions.
+    """
+
+    vertices: np.ndarray
+    indptr: np.ndarray
+    indices: np.ndarray
+    lengths: np.ndarray
+    meta: dict = field(default_factory=dict)
+
+    @property
+    def num_vertices(self) -> int:
+        return int(self.vertices.shape[0])
+
+    @property
+    def num_edges(self) -> int:
+        """Undirected edge count."""
+        return int(self.indices.shape[0] // 2)
+
+    @property
+    def dof(self) -> int:
+        return int(self.vertices.shape[1])
+
+    @property
+    def radius(self) -> float:
+        return float(self.meta.get("radius", np.inf))
+
+    def neighbors(self, v: int) -> tuple[np.ndarray, np.ndarray]:
+        a, b = self.indptr[v], self.indptr[v + 1]
+        return self.indices[a:b], self.lengths[a:b]
+
+    @cached_property
+    def kdtree(self) -> cKDTree:
+        return cKDTree(self.vertices)
+
+    @staticmethod
+    def from_edges(vertices: np.ndarray, edges: np.ndarray, meta: dict | None = None) -> "Roadmap":
+        """Build the CSR arrays from an (E, 2) array of undirected edges (u < v)."""
+        vertices = np.ascontiguousarray(vertices, dtype=np.float64)
+        n = vertices.shape[0]
+        edges = np.asarray(edges, dtype=np.int64).reshape(-1, 2)
+        src = np.concatenate([edges[:, 0], edges[:, 1]])
+        dst = np.concatenate([edges[:, 1], edges[:, 0]])
+        order = np.lexsort((dst, src))
+        src, dst = src[order], dst[order]
+        indptr = np.zeros(n + 1, dtype=np.int64)
+        np.add.at(indptr, src + 1, 1)
+        indptr = np.cumsum(indptr)
+        lengths = np.abs(vertices[src] - vertices[dst]).sum(axis=1)
+        return Roadmap(vertices, indptr, dst.astype(np.int32), lengths, dict(meta or {}))
+
+    def edge_list(self) -> np.ndarray:
+        """(E, 2) array of undirected edges with u < v."""
+        src = np.repeat(np.arange(self.num_vertices), np.diff(self.indptr))
+        mask = src < self.indices
+        return np.stack([src[mask], self.indices[mask]], axis=1)
+
+
+class QueryGraph:
+    """A roadmap with extra query vertices (start, goal) attached by lazy edges.
+
+    Extra vertices get ids N, N+1, ... and are connected to the roadmap
+    vertices within ``radius`` (L1), or to the ``k_fallback`` nearest when none
+    is that close, and to each other when within ``radius``. The roadmap itself
+    is never modified. A query configuration that equals a roadmap vertex is
+    that vertex.
+    """
+
+    def __init__(self, roadmap: Roadmap, queries: list[np.ndarray], radius: float | None = None,
+                 k_fallback: int = 10):
+        self.roadmap = roadmap
+        self.radius = float(radius if radius is not None else roadmap.radius)
+        self.k_fallback = k_fallback
+        n = roadmap.num_vertices
+        self._extra_configs: list[np.ndarray] = []
+        self._extra_adj: dict[int, tuple[np.ndarray, np.ndarray]] = {}
+        attach: dict[int, list[tuple[int, float]]] = {}
+        self.query_ids: list[int] = []
+        for q in queries:
+            q = np.asarray(q, dtype=np.float64)
+            if n:
+                d, idx = roadmap.kdtree.query(q, k=1, p=1)
+                if d < 1e-12:
+                    self.query_ids.append(int(idx))
+                    continue
+            vid = n + len(self._extra_configs)
+            self._extra_configs.append(q)
+            self.query_ids.append(vid)
+            nbrs = self._near(q)
+            attach[vid] = list(nbrs)
+        # Extra vertices near each other connect directly (e.g. start close to goal).
+        extra_ids = list(attach)
+        for i, a in enumerate(extra_ids):
+            for b in extra_ids[i + 1:]:
+                d = float(np.abs(self.config(a) - self.config(b)).sum())
+                if d <= self.radius:
+                    attach[a].append((b, d))
+                    attach[b].append((a, d))
+        back: dict[int, list[tuple[int, float]]] = {}
+        for vid, lst in attach.items():
+            for u, d in lst:
+                if u < n:
+                    back.setdefault(u, []).append((vid, d))
+        for vid, lst in attach.items():
+            self._extra_adj[vid] = (np.array([u for u, _ in lst], dtype=np.int64),
+                                    np.array([d for _, d in lst], dtype=np.float64))
+        self._back = {u: (np.array([v for v, _ in lst], dtype=np.int64),
+                          np.array([d for _, d in lst], dtype=np.float64)) for u, lst in back.items()}
+        self._extra_arr = (np.array(self._extra_configs).reshape(-1, roadmap.dof)
+                           if self._extra_configs else np.zeros((0, roadmap.dof)))
+
+    def _near(self, q: np.ndarray) -> list[tuple[int, float]]:
+        rm = self.roadmap
+        if rm.num_vertices == 0:
+            return []
+        idx = rm.kdtree.query_ball_point(q, r=self.radius, p=1)
+        if not idx:
+            k = min(self.k_fallback, rm.num_vertices)
+            _, idx = rm.kdtree.query(q, k=k, p=1)
+            idx = np.atleast_1d(idx)
+        idx = np.sort(np.asarray(idx, dtype=np.int64))
+        d = l1_to(rm.vertices[idx], q)
+        return list(zip(idx.tolist(), d.tolist()))
+
+    @property
+    def num_vertices(self) -> int:
+        return self.roadmap.num_vertices + len(self._extra_configs)
+
+    @property
+    def start(self) -> int:
+        return self.query_ids[0]
+
+    @property
+    def goal(self) -> int:
+        return self.query_ids[1]
+
+    def config(self, v: int) -> np.ndarray:
+        n = self.roadmap.num_vertices
+        return self.roadmap.vertices[v] if v < n else self._extra_configs[v - n]
+
+    @cached_property
+    def all_configs(self) -> np.ndarray:
+        return np.vstack([self.roadmap.vertices, self._extra_arr])
+
+    def neighbors(self, v: int) -> tuple[np.ndarray, np.ndarray]:
+        n = self.roadmap.num_vertices
+        if v >= n:
+            return self._extra_adj[v]
+        ids, lens = self.roadmap.neighbors(v)
+        extra = self._back.get(v)
+        if extra is None:
+            return ids, lens
+        return np.concatenate([ids, extra[0]]), np.concatenate([lens, extra[1]])
+
+    def heuristic(self, goal: int, eps: float = 1.0) -> np.ndarray:
+        """eps * L1 distance from every vertex to ``goal``, computed once per query."""
+        return eps * l1_to(self.all_configs, self.config(goal))
