@@ -1,0 +1,58 @@
+"""Swept interpolation grids for straight joint-space motions."""
+
+from __future__ import annotations
+
+import math
+from functools import lru_cache
+
+import numpy as np
+
+
+def num_segments(max_step: float, resolution: float) -> int:
+    """Segments so that samples are at most ``resolution`` apart in the max-norm."""
+    return max(1, math.ceil(max_step / resolution - 1e-12))
+
+
+@lru_cache(maxsize=4096)
+def bisection_order(n: int) -> np.ndarray:
+    """Sample indices 0..n, the far endpoint first, then the start, then by bisection.
+
+    Collisions usually occupy an interval of the motion, so probing its middle
+    early finds them sooner than a sweep from one end would.
+    """
+    order = [n, 0] if n > 0 else [0]
+    seen = set(order)
+    step = n
+    while step > 1:
+        half = step // 2 if step % 2 == 0 else (step + 1) // 2
+        for k in range(half, n, step):
+            if k not in seen:
+                seen.add(k)
+                order.append(k)
+        step = half
+    # Odd splits can leave gaps: add whatever is left, in order.
+    order.extend(k for k in range(n + 1) if k not in seen)
+    out = np.array(order, dtype=np.int64)
+    out.setflags(write=False)
+    return out
+
+
+def motion_samples(q0: np.ndarray, q1: np.ndarray, resolution: float) -> np.ndarray:
+    """Configurations along q0 -> q1 (endpoints included) in bisection order."""
+    dq = q1 - q0
+    n = num_segments(float(np.abs(dq).max(initial=0.0)), resolution)
+    t = bisection_order(n) / n
+    return q0 + t[:, None] * dq
+
+
+def joint_samples(starts: list[np.ndarray], ends: list[np.ndarray], resolution: float) -> list[np.ndarray]:
+    """Several simultaneous motions on one common grid, in bisection order.
+
+    The grid is fine enough for the arm that moves most, so every arm's
+    samples are at most ``resolution`` apart.
+    """
+    deltas = [e - s for s, e in zip(starts, ends)]
+    max_step = max(float(np.abs(d).max(initial=0.0)) for d in deltas)
+    n = num_segments(max_step, resolution)
+    t = (bisection_order(n) / n)[:, None]
+    return [s + t * d for s, d in zip(starts, deltas)]

@@ -1,0 +1,145 @@
+"""The world: arms with base placements and static obstacles as Coal shapes."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import coal
+import numpy as np
+import pinocchio as pin
+
+from robots import Robot
+
+
+def se3(position, rpy=(0.0, 0.0, 0.0)) -> pin.SE3:
+    """SE3 from a position and roll-pitch-yaw angles (radians)."""
+    return pin.SE3(pin.rpy.rpyToMatrix(np.asarray(rpy, dtype=float)), np.asarray(position, dtype=float))
+
+
+@dataclass
+class Obstacle:
+    """A static obstacle: a Coal shape at a placement, plus what rendering needs."""
+
+    kind: str  # box | sphere | cylinder | capsule | mesh
+    shape: coal.CollisionGeometry
+    placement: pin.SE3
+    params: dict = field(default_factory=dict)
+    name: str = ""
+
+
+def make_obstacle(kind: str, placement: pin.SE3, *, size=None, radius=None, length=None,
+                  mesh_path=None, scale=(1.0, 1.0, 1.0), name: str = "") -> Obstacle:
+    """Build an obstacle shape; dimensions follow the scene file (box: full side lengths)."""
+    if kind == "box":
+        shape = coal.Box(*map(float, size))
+        params = {"size": [float(s) for s in size]}
+    elif kind == "sphere":
+        shape = coal.Sphere(float(radius))
+        params = {"radius": float(radius)}
+    elif kind == "cylinder":
+        shape = coal.Cylinder(float(radius), float(length))
+        params = {"radius": float(radius), "length": float(length)}
+    elif kind == "capsule":
+        shape = coal.Capsule(float(radius), float(length))
+        params = {"radius": float(radius), "length": float(length)}
+    elif kind == "mesh":
+        loader = coal.MeshLoader()
+        shape = loader.load(str(mesh_path), np.asarray(scale, dtype=float))
+        params = {"path": str(mesh_path), "scale": [float(s) for s in scale]}
+    else:
+        raise ValueError(f"unknown obstacle type {kind!r}")
+    return Obstacle(kind, shape, placement, params, name)
+
+
+def _prefixed(robot: Robot, prefix: str) -> tuple[pin.Model, pin.GeometryModel, pin.GeometryModel]:
+    """Copies of the robot's models with every joint, frame and geometry name prefixed.
+
+    ``pin.appendModel`` refuses duplicate names, so arms of one robot model
+    need distinct names before they can share a combined model.
+    """
+    model = pin.Model(robot.model)
+    for j in range(1, model.njoints):
+        model.names[j] = prefix + model.names[j]
+    for f in range(model.nframes):
+        frame = model.frames[f]
+        if frame.name != "universe":
+            frame.name = prefix + frame.name
+            model.frames[f] = frame
+    geoms = []
+    for src in (robot.collision_model, robot.visual_model):
+        geom = src.copy()
+        for k in range(geom.ngeoms):
+            geom.geometryObjects[k].name = prefix + geom.geometryObjects[k].name
+        geoms.append(geom)
+    return model, geoms[0], geoms[1]
+
+
+@dataclass(eq=False)
+class Arm:
+    """One arm of the world: a robot model at a base placement.
+
+    ``model``/``collision`` are the placed, name-prefixed Pinocchio models;
+    ``self_pairs`` name the geometry pairs checked for self-collision.
+    """
+
+    robot: Robot
+    base: pin.SE3
+    index: int
+    model: pin.Model
+    collision: pin.GeometryModel
+    visual: pin.GeometryModel
+    self_pairs: list[tuple[str, str]]
+
+    @property
+    def dof(self) -> int:
+        return self.robot.dof
+
+    @property
+    def prefix(self) -> str:
+        return f"arm{self.index}/"
+
+    @staticmethod
+    def place(robot: Robot, base: pin.SE3, index: int) -> "Arm":
+        prefix = f"arm{index}/"
+        m, c, v = _prefixed(robot, prefix)
+        model, collision = pin.appendModel(pin.Model(), m, pin.GeometryModel(), c, 0, base)
+        _, visual = pin.appendModel(pin.Model(), m, pin.GeometryModel(), v, 0, base)
+        names = [g.name for g in robot.collision_model.geometryObjects]
+        pairs = [(prefix + names[p.first], prefix + names[p.second])
+                 for p in robot.collision_model.collisionPairs]
+        return Arm(robot, base, index, model, collision, visual, pairs)
+
+    def moving_geometry(self) -> list[str]:
+        """Names of geometries that move with the joints (not fixed to the world)."""
+        return [g.name for g in self.collision.geometryObjects if g.parentJoint != 0]
+
+    def frame_pose(self, q: np.ndarray, frame: str) -> pin.SE3:
+        data = self.model.createData()
+        pin.framesForwardKinematics(self.model, data, np.asarray(q, dtype=float))
+        return data.oMf[self.model.getFrameId(self.prefix + frame)]
+
+
+class World:
+    """Arms at their bases among static obstacles. Immutable once built."""
+
+    def __init__(self, arms: list[tuple[Robot, pin.SE3]], obstacles: list[Obstacle] | None = None):
+        self.arms: list[Arm] = [Arm.place(r, b, i) for i, (r, b) in enumerate(arms)]
+        self.obstacles: list[Obstacle] = list(obstacles or [])
+        for k, ob in enumerate(self.obstacles):
+            if not ob.name:
+                ob.name = f"obstacle{k}:{ob.kind}"
+
+    @property
+    def num_arms(self) -> int:
+        return len(self.arms)
+
+    @property
+    def dofs(self) -> list[int]:
+        return [a.dof for a in self.arms]
+
+    def split(self, composite: np.ndarray) -> list[np.ndarray]:
+        """Split a composite configuration into per-arm configurations."""
+        return np.split(np.asarray(composite, dtype=float), np.cumsum(self.dofs)[:-1])
+
+    def obstacle_objects(self) -> list[pin.GeometryObject]:
+        return [pin.GeometryObject(ob.name, 0, 0, ob.placement, ob.shape) for ob in self.obstacles]
