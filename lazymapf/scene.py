@@ -1,0 +1,265 @@
+"""The TOML scene file of DESIGN.md: arms, obstacles, roadmap and planner settings.
+
+Every problem in a scene is reported as one :class:`SceneError` whose message
+names the table and the field, e.g. ``[[arms]] #2 .start: 6 values given,
+panda has 7 joints``.
+"""
+
+from __future__ import annotations
+
+import math
+import tomllib
+from dataclasses import dataclass, field
+from itertools import combinations
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from robots import RobotLoadError, RobotSpec, load_robot
+
+from .evaluator import DEFAULT_RESOLUTION, Evaluator
+from .problem import Problem
+from .world import Obstacle, World, make_obstacle, se3
+
+PLANNER_NAMES = ("cbls", "cbs", "leastar", "astar", "lazysp", "rrtconnect")
+OBSTACLE_TYPES = ("box", "sphere", "cylinder", "capsule", "mesh")
+
+_ARM_KEYS = {"robot", "urdf", "srdf", "base", "base_rpy", "start", "goal"}
+_OBSTACLE_KEYS = {"type", "size", "radius", "length", "path", "scale", "position", "rpy", "name"}
+_ROADMAP_KEYS = {"n", "m_dist", "radius", "max_count", "seed"}
+_PLANNER_KEYS = {"name", "eps", "time_limit", "resolution", "seed", "max_ct_nodes", "certified",
+                 "conflict_selection", "simplify", "step_time"}
+_TOP_KEYS = {"arms", "obstacles", "roadmap", "planner"}
+
+
+class SceneError(ValueError):
+    """A scene was rejected; the message names the table and field."""
+
+
+@dataclass
+class Scene:
+    """A loaded, validated scene."""
+
+    path: Path | None
+    problem: Problem
+    roadmap: dict[str, Any] = field(default_factory=dict)
+    planner: dict[str, Any] = field(default_factory=dict)
+
+    @property
+    def world(self) -> World:
+        return self.problem.world
+
+    @property
+    def robot_names(self) -> list[str]:
+        return [a.robot.name for a in self.world.arms]
+
+
+def _where(table: str, index: int | None, key: str | None = None) -> str:
+    loc = f"[[{table}]] #{index + 1}" if index is not None else f"[{table}]"
+    return f"{loc} .{key}" if key else loc
+
+
+def _vector(value: Any, where: str, length: int | None = None, positive: bool = False) -> np.ndarray:
+    if not isinstance(value, list) or not all(isinstance(v, (int, float)) and not isinstance(v, bool)
+                                              for v in value):
+        raise SceneError(f"{where}: expected a list of numbers, got {value!r}")
+    if length is not None and len(value) != length:
+        raise SceneError(f"{where}: expected {length} values, got {len(value)}")
+    arr = np.asarray(value, dtype=float)
+    if not np.all(np.isfinite(arr)):
+        raise SceneError(f"{where}: values must be finite (got {value!r})")
+    if positive and not np.all(arr > 0):
+        raise SceneError(f"{where}: values must be positive (got {value!r})")
+    return arr
+
+
+def _number(value: Any, where: str, positive: bool = False, integer: bool = False) -> float:
+    ok_type = (int,) if integer else (int, float)
+    if isinstance(value, bool) or not isinstance(value, ok_type):
+        kind = "an integer" if integer else "a number"
+        raise SceneError(f"{where}: expected {kind}, got {value!r}")
+    if not math.isfinite(value):
+        raise SceneError(f"{where}: must be finite, got {value!r}")
+    if positive and not value > 0:
+        raise SceneError(f"{where}: must be positive, got {value!r}")
+    return value
+
+
+def _check_keys(table: dict, allowed: set[str], where: str) -> None:
+    unknown = sorted(set(table) - allowed)
+    if unknown:
+        raise SceneError(f"{where}: unknown field(s) {', '.join(unknown)}; allowed: {', '.join(sorted(allowed))}")
+
+
+def _resolve(base_dir: Path, p: str) -> Path:
+    path = Path(p)
+    return path if path.is_absolute() else base_dir / path
+
+
+def _load_arm(table: Any, i: int, base_dir: Path):
+    where = _where("arms", i)
+    if not isinstance(table, dict):
+        raise SceneError(f"{where}: expected a table")
+    _check_keys(table, _ARM_KEYS, where)
+    if ("robot" in table) == ("urdf" in table):
+        raise SceneError(f"{where}: give exactly one of robot = \"name\" or urdf = \"path.urdf\"")
+    if "robot" in table:
+        if not isinstance(table["robot"], str):
+            raise SceneError(f"{_where('arms', i, 'robot')}: expected a robot name")
+        spec = RobotSpec(name=table["robot"])
+        field_name = "robot"
+    else:
+        urdf = _resolve(base_dir, str(table["urdf"]))
+        if not urdf.is_file():
+            raise SceneError(f"{_where('arms', i, 'urdf')}: file not found: {urdf}")
+        srdf = None
+        if "srdf" in table:
+            srdf = _resolve(base_dir, str(table["srdf"]))
+            if not srdf.is_file():
+                raise SceneError(f"{_where('arms', i, 'srdf')}: file not found: {srdf}")
+        spec = RobotSpec(urdf=str(urdf), srdf=str(srdf) if srdf else None)
+        field_name = "urdf"
+    try:
+        robot = load_robot(spec)
+    except RobotLoadError as exc:
+        raise SceneError(f"{_where('arms', i, field_name)}: {exc}") from None
+    base = _vector(table.get("base", [0.0, 0.0, 0.0]), _where("arms", i, "base"), 3)
+    rpy = _vector(table.get("base_rpy", [0.0, 0.0, 0.0]), _where("arms", i, "base_rpy"), 3)
+    qs = []
+    for key in ("start", "goal"):
+        if key not in table:
+            raise SceneError(f"{_where('arms', i, key)}: missing")
+        w = _where("arms", i, key)
+        value = table[key]
+        if isinstance(value, list) and len(value) != robot.dof:
+            raise SceneError(f"{w}: {len(value)} values given, {robot.name} has {robot.dof} joints "
+                             f"({', '.join(robot.joint_names)})")
+        q = _vector(value, w, robot.dof)
+        bad = np.flatnonzero((q < robot.lower - 1e-9) | (q > robot.upper + 1e-9))
+        if bad.size:
+            j = int(bad[0])
+            raise SceneError(f"{w}: joint {robot.joint_names[j]} = {q[j]:.4f} is outside its limits "
+                             f"[{robot.lower[j]:.4f}, {robot.upper[j]:.4f}]")
+        qs.append(q)
+    return robot, se3(base, rpy), qs[0], qs[1]
+
+
+def _load_obstacle(table: Any, k: int, base_dir: Path) -> Obstacle:
+    where = _where("obstacles", k)
+    if not isinstance(table, dict):
+        raise SceneError(f"{where}: expected a table")
+    _check_keys(table, _OBSTACLE_KEYS, where)
+    kind = table.get("type")
+    if kind not in OBSTACLE_TYPES:
+        raise SceneError(f"{_where('obstacles', k, 'type')}: unknown obstacle type {kind!r}; "
+                         f"expected one of {', '.join(OBSTACLE_TYPES)}")
+    f = lambda key: _where("obstacles", k, key)  # noqa: E731
+    need = {"box": ["size"], "sphere": ["radius"], "cylinder": ["radius", "length"],
+            "capsule": ["radius", "length"], "mesh": ["path"]}[kind]
+    for key in need + ["position"]:
+        if key not in table:
+            raise SceneError(f"{f(key)}: missing (required for a {kind})")
+    position = _vector(table["position"], f("position"), 3)
+    rpy = _vector(table.get("rpy", [0.0, 0.0, 0.0]), f("rpy"), 3)
+    kw: dict[str, Any] = {}
+    if kind == "box":
+        kw["size"] = _vector(table["size"], f("size"), 3, positive=True)
+    if kind in ("sphere", "cylinder", "capsule"):
+        kw["radius"] = _number(table["radius"], f("radius"), positive=True)
+    if kind in ("cylinder", "capsule"):
+        kw["length"] = _number(table["length"], f("length"), positive=True)
+    if kind == "mesh":
+        path = _resolve(base_dir, str(table["path"]))
+        if not path.is_file():
+            raise SceneError(f"{f('path')}: mesh file not found: {path}")
+        if path.suffix.lower() not in (".stl", ".obj", ".dae"):
+            raise SceneError(f"{f('path')}: unsupported mesh format {path.suffix!r} (STL, OBJ or DAE)")
+        kw["mesh_path"] = path
+        kw["scale"] = _vector(table.get("scale", [1.0, 1.0, 1.0]), f("scale"), 3, positive=True)
+    name = table.get("name", "")
+    try:
+        return make_obstacle(kind, se3(position, rpy), name=str(name), **kw)
+    except Exception as exc:  # a mesh Coal cannot read
+        raise SceneError(f"{where}: cannot build {kind}: {exc}") from None
+
+
+def _load_settings(data: dict) -> tuple[dict, dict]:
+    roadmap = data.get("roadmap", {})
+    planner = data.get("planner", {})
+    for name, table, keys in (("roadmap", roadmap, _ROADMAP_KEYS), ("planner", planner, _PLANNER_KEYS)):
+        if not isinstance(table, dict):
+            raise SceneError(f"[{name}]: expected a table")
+        _check_keys(table, keys, f"[{name}]")
+    for key in ("n", "max_count", "seed"):
+        if key in roadmap:
+            _number(roadmap[key], _where("roadmap", None, key), positive=key != "seed", integer=True)
+    for key in ("m_dist", "radius"):
+        if key in roadmap:
+            _number(roadmap[key], _where("roadmap", None, key), positive=True)
+    if "name" in planner and planner["name"] not in PLANNER_NAMES:
+        raise SceneError(f"[planner] .name: unknown planner {planner['name']!r}; "
+                         f"expected one of {', '.join(PLANNER_NAMES)}")
+    for key in ("eps", "time_limit", "resolution", "step_time"):
+        if key in planner:
+            _number(planner[key], _where("planner", None, key), positive=True)
+    if "eps" in planner and planner["eps"] < 1:
+        raise SceneError(f"[planner] .eps: must be >= 1, got {planner['eps']}")
+    return dict(roadmap), dict(planner)
+
+
+def parse_scene(data: dict, base_dir: Path | None = None, source: Path | None = None,
+                check: bool = True) -> Scene:
+    """Validate a parsed TOML document and build the scene."""
+    base_dir = base_dir or Path.cwd()
+    _check_keys(data, _TOP_KEYS, "scene")
+    arms = data.get("arms")
+    if not isinstance(arms, list) or not arms:
+        raise SceneError("[[arms]]: a scene needs at least one [[arms]] table")
+    loaded = [_load_arm(t, i, base_dir) for i, t in enumerate(arms)]
+    obstacles_raw = data.get("obstacles", [])
+    if not isinstance(obstacles_raw, list):
+        raise SceneError("[[obstacles]]: expected an array of tables")
+    obstacles = [_load_obstacle(t, k, base_dir) for k, t in enumerate(obstacles_raw)]
+    roadmap, planner = _load_settings(data)
+    world = World([(r, b) for r, b, _, _ in loaded], obstacles)
+    problem = Problem(world, [s for _, _, s, _ in loaded], [g for _, _, _, g in loaded])
+    scene = Scene(source, problem, roadmap, planner)
+    if check:
+        check_endpoints(scene, planner.get("resolution", DEFAULT_RESOLUTION))
+    return scene
+
+
+def check_endpoints(scene: Scene, resolution: float = DEFAULT_RESOLUTION) -> None:
+    """Reject a start or goal in collision (self, obstacles, or another arm's start/goal)."""
+    ev = Evaluator(scene.world, resolution=resolution, cache=False)
+    p = scene.problem
+    for key, qs in (("start", p.starts), ("goal", p.goals)):
+        for i, q in enumerate(qs):
+            if not ev.config_valid(i, q):
+                pairs = ev.collision_report(i, q)
+                what = ", ".join(f"{a} / {b}" for a, b in pairs[:3]) or "collision"
+                raise SceneError(f"{_where('arms', i, key)}: configuration is in collision ({what})")
+        for i, k in combinations(range(p.num_arms), 2):
+            if not ev.arms_apart(i, qs[i], qs[i], k, qs[k], qs[k]):
+                pairs = ev.pair_report(i, qs[i], k, qs[k])
+                what = ", ".join(f"{a} / {b}" for a, b in pairs[:3]) or "contact"
+                raise SceneError(f"{_where('arms', k, key)}: arm {k + 1} collides with arm {i + 1} at "
+                                 f"their {key}s ({what})")
+
+
+def load_scene(path: str | Path, check: bool = True) -> Scene:
+    """Load and validate a TOML scene file; raises SceneError with one clear message."""
+    path = Path(path)
+    if not path.is_file():
+        raise SceneError(f"{path}: scene file not found")
+    try:
+        data = tomllib.loads(path.read_text(encoding="utf-8"))
+    except tomllib.TOMLDecodeError as exc:
+        raise SceneError(f"{path}: not valid TOML: {exc}") from None
+    except UnicodeDecodeError:
+        raise SceneError(f"{path}: not a text (UTF-8) file") from None
+    try:
+        return parse_scene(data, base_dir=path.parent, source=path, check=check)
+    except SceneError as exc:
+        raise SceneError(f"{path}: {exc}") from None
