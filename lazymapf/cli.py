@@ -1,0 +1,145 @@
+"""The ``lazymapf`` command line (DESIGN.md "Command line").
+
+Exit status: 0 solved; 1 no solution (timeout or exhausted); 2 input rejected.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import logging
+import os
+import sys
+import tempfile
+from pathlib import Path
+
+EXIT_SOLVED, EXIT_UNSOLVED, EXIT_INPUT = 0, 1, 2
+
+
+def _error(message: str) -> int:
+    print(f"lazymapf: error: {message}", file=sys.stderr)
+    return EXIT_INPUT
+
+
+def write_json_atomic(path: str | Path, payload: dict) -> None:
+    """Write JSON through a temp file and a rename, so readers never see half a file."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
+    try:
+        with os.fdopen(fd, "w", encoding="utf-8") as fh:
+            json.dump(payload, fh, indent=2)
+            fh.write("\n")
+        os.replace(tmp, path)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
+
+
+def _cmd_plan(args: argparse.Namespace) -> int:
+    from robots import RobotLoadError
+
+    from .evaluator import DEFAULT_RESOLUTION, Evaluator
+    from .planners import PlannerError, make_planner, needs_roadmap
+    from .problem import PlannerSettings
+    from .roadmap import RoadmapFileError, RoadmapParams, get_roadmap
+    from .scene import SceneError, check_endpoints, load_scene
+
+    try:
+        scene = load_scene(args.scene, check=False)
+        cfg = dict(scene.planner)
+        name = args.planner or cfg.get("name", "cbls")
+        eps = args.eps if args.eps is not None else float(cfg.get("eps", 1.0))
+        time_limit = args.time_limit if args.time_limit is not None else float(cfg.get("time_limit", 15.0))
+        resolution = args.resolution if args.resolution is not None else float(
+            cfg.get("resolution", DEFAULT_RESOLUTION))
+        seed = args.seed if args.seed is not None else int(cfg.get("seed", scene.roadmap.get("seed", 0)))
+        if eps < 1 or not eps < float("inf"):
+            return _error(f"--eps must be a finite number >= 1, got {eps}")
+        if not time_limit > 0:
+            return _error(f"--time-limit must be positive, got {time_limit}")
+        if not resolution > 0:
+            return _error(f"--resolution must be positive, got {resolution}")
+        check_endpoints(scene, resolution)
+        roadmaps = None
+        if needs_roadmap(name):
+            # Roadmap loading or building is excluded from the planning time.
+            overrides = {k: scene.roadmap[k] for k in ("m_dist", "radius", "max_count", "seed")
+                         if k in scene.roadmap}
+            n = args.n or scene.roadmap.get("n", 1000)
+            by_robot = {}
+            roadmaps = []
+            for arm in scene.world.arms:
+                key = arm.robot.identity
+                if key not in by_robot:
+                    params = RoadmapParams.for_robot(arm.robot, n=n, **overrides)
+                    by_robot[key] = get_roadmap(arm.robot, params, progress=not args.quiet)
+                roadmaps.append(by_robot[key])
+        planner = make_planner(name, roadmaps)
+        options = {}
+        if args.focal_w is not None:
+            options["focal_w"] = args.focal_w
+        if args.simplify:
+            options["simplify"] = True
+        settings = PlannerSettings(eps=eps, time_limit=time_limit, seed=seed,
+                                   max_ct_nodes=args.max_ct_nodes, options=options)
+        evaluator = Evaluator(scene.world, resolution=resolution)
+        plan = planner.plan(scene.problem, evaluator, settings)
+    except (SceneError, RobotLoadError, PlannerError, RoadmapFileError) as exc:
+        return _error(str(exc))
+
+    payload = plan.to_json(scene.robot_names)
+    payload["stats"]["resolution"] = resolution
+    if args.json:
+        write_json_atomic(args.json, payload)
+    if args.html and plan.solved:
+        from .render import render_html
+
+        render_html(scene.world, plan.paths, args.html)
+    if not args.quiet:
+        s = plan.stats
+        print(f"{plan.planner}: {plan.status} in {plan.time_s:.3f} s, cost {plan.cost:.3f}, "
+              f"{s.edge_evaluations} edge evaluations ({s.cache_hits} cache hits), "
+              f"{s.ct_nodes} CT nodes" + (f", wrote {args.html}" if args.html and plan.solved else ""))
+    return EXIT_SOLVED if plan.solved else EXIT_UNSOLVED
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = argparse.ArgumentParser(prog="lazymapf", description="Fast multi-manipulator motion planning (CBLS).")
+    sub = parser.add_subparsers(dest="command", required=True)
+    p = sub.add_parser("plan", help="plan a scene file and report the result")
+    p.add_argument("scene", help="scene file (TOML)")
+    p.add_argument("--planner", help="cbls | cbs | leastar | astar | lazysp | rrtconnect")
+    p.add_argument("--eps", type=float, help="heuristic inflation (>= 1)")
+    p.add_argument("--time-limit", type=float, help="seconds (default 15)")
+    p.add_argument("--seed", type=int, help="random seed (roadmap and sampling planners)")
+    p.add_argument("--resolution", type=float, help="swept-interpolation step in rad (default 0.05)")
+    p.add_argument("--n", type=int, help="roadmap size (default: the scene's [roadmap] n, else 1000)")
+    p.add_argument("--max-ct-nodes", type=int, help="limit on constraint-tree nodes (cbs/cbls)")
+    p.add_argument("--focal-w", type=float, help="ECBS-style focal bound for cbs/cbls (>= 1)")
+    p.add_argument("--simplify", action="store_true", help="simplify sampling-planner paths")
+    p.add_argument("--json", help="write the result as JSON here")
+    p.add_argument("--html", help="write a meshcat animation of the solution here")
+    p.add_argument("-q", "--quiet", action="store_true", help="no progress or summary output")
+    p.set_defaults(func=_cmd_plan)
+    try:
+        from .roadmap.commands import add_roadmap_commands
+    except ImportError:  # roadmap commands are optional at import time
+        pass
+    else:
+        add_roadmap_commands(sub)
+    return parser
+
+
+def main(argv: list[str] | None = None) -> int:
+    logging.basicConfig(level=logging.WARNING, format="lazymapf: %(message)s")
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    try:
+        return int(args.func(args))
+    except KeyboardInterrupt:
+        return 130
+
+
+if __name__ == "__main__":
+    sys.exit(main())
