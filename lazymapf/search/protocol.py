@@ -1,0 +1,114 @@
+"""The contract between single-arm searches and their callers.
+
+A search sees a graph through :class:`SearchGraph` and learns whether a motion
+is collision free only through an :data:`EdgeValid` callback. Counting and
+caching real evaluations is the caller's job (its evaluator); the helpers here
+only keep one run from asking the same question twice.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable
+from typing import Protocol
+
+import numpy as np
+
+from ..result import SearchResult, Stats, Status
+
+EdgeValid = Callable[[int, int], bool]
+"""``valid(u, v)``: is the straight motion from vertex u to vertex v valid?"""
+
+
+class SearchGraph(Protocol):
+    """What the searches need from a graph (``QueryGraph`` satisfies it)."""
+
+    @property
+    def num_vertices(self) -> int: ...
+
+    @property
+    def start(self) -> int: ...
+
+    @property
+    def goal(self) -> int: ...
+
+    def neighbors(self, v: int) -> tuple[np.ndarray, np.ndarray]:
+        """Neighbour ids and the L1 lengths of the edges to them."""
+        ...
+
+    def heuristic(self, goal: int, eps: float = 1.0) -> np.ndarray:
+        """``eps`` times the L1 distance from every vertex to ``goal``."""
+        ...
+
+    def config(self, v: int) -> np.ndarray: ...
+
+
+class EdgeMemo:
+    """Per-run memo of ``valid`` so a search never asks about a motion twice.
+
+    Keyed by the unordered pair: a straight motion is valid in both directions
+    or in neither, and asking the reverse would be a second real check for an
+    evaluator that does not cache.
+    """
+
+    __slots__ = ("_valid", "known")
+
+    def __init__(self, valid: EdgeValid):
+        self._valid = valid
+        self.known: dict[tuple[int, int], bool] = {}
+
+    def __call__(self, u: int, v: int) -> bool:
+        key = (u, v) if u < v else (v, u)
+        ok = self.known.get(key)
+        if ok is None:
+            ok = self.known[key] = bool(self._valid(u, v))
+        return ok
+
+
+class Deadline:
+    """Cheap periodic wall-clock check: reads the clock once every 64 ticks.
+
+    The first tick always reads it, so a deadline already in the past is
+    noticed even by a search that would finish in a few iterations.
+    """
+
+    __slots__ = ("_at", "_n")
+
+    def __init__(self, at: float | None):
+        self._at = at
+        self._n = 0
+
+    def expired(self) -> bool:
+        if self._at is None:
+            return False
+        n = self._n
+        self._n = n + 1
+        return (n & 63) == 0 and time.perf_counter() > self._at
+
+
+def trace_back(parent: dict[int, int], state: int) -> list[int]:
+    """States from the root to ``state`` along ``parent`` (the root maps to -1)."""
+    out = []
+    while state != -1:
+        out.append(state)
+        state = parent[state]
+    out.reverse()
+    return out
+
+
+def tree_result(graph: SearchGraph, status: Status, stats: Stats, t0: float, goal_state: int,
+                g: dict[int, float], parent: dict[int, int]) -> SearchResult:
+    """Build a SearchResult from a search tree over space-time states.
+
+    States are ``t * n + v`` (see :mod:`.spacetime`); the path is read back
+    through ``parent`` from ``goal_state``, one vertex per time step. Stamps
+    ``stats.time_s`` with the time since ``t0`` (a perf_counter value).
+    """
+    stats.time_s += time.perf_counter() - t0
+    if status is not Status.SOLVED:
+        return SearchResult(status=status, stats=stats)
+    n = graph.num_vertices
+    vertices = [s % n for s in trace_back(parent, goal_state)]
+    configs = np.stack([np.asarray(graph.config(v), dtype=np.float64) for v in vertices])
+    return SearchResult(status=status, vertices=vertices, configs=configs,
+                        cost=float(g[goal_state]), stats=stats)

@@ -1,0 +1,271 @@
+"""Single-arm searches on toy graphs: optimality, Proposition 3, constraints, timeouts."""
+
+from __future__ import annotations
+
+import time
+from collections import Counter
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+from scipy.sparse import csr_matrix
+from scipy.sparse.csgraph import dijkstra
+
+from lazymapf.result import Status
+from lazymapf.roadmap.graph import QueryGraph, Roadmap
+from lazymapf.search import SEARCHES, astar, lazysp, leastar
+
+# --------------------------------------------------------------------------- toy graphs
+
+
+class Toy:
+    """A random query graph with a fixed, symmetric edge validity.
+
+    ``exact`` puts vertices on a half-integer grid: every L1 sum is then exact
+    in floating point, so mathematical f-ties are real ties (the hard case
+    for tie-breaking) instead of rounding noise.
+    """
+
+    def __init__(self, seed: int, n: int = 40, dim: int = 3, p_invalid: float = 0.3,
+                 exact: bool = True, degree: float = 6.0):
+        rng = np.random.default_rng(seed)
+        if exact:
+            pts = np.unique(rng.integers(0, 5, size=(n + 2, dim)), axis=0) / 2.0
+            pts = pts[rng.permutation(len(pts))]
+        else:
+            pts = rng.random((n + 2, dim))
+        queries, pts = pts[:2], pts[2:]
+        d = np.abs(pts[:, None, :] - pts[None, :, :]).sum(axis=2)
+        iu = np.triu_indices(len(pts), k=1)
+        radius = float(np.quantile(d[iu], min(1.0, degree / max(len(pts) - 1, 1))))
+        mask = d[iu] <= radius
+        edges = np.stack([iu[0][mask], iu[1][mask]], axis=1)
+        self.graph = QueryGraph(Roadmap.from_edges(pts, edges, {"radius": radius}),
+                                list(queries))
+        self.validity: dict[tuple[int, int], bool] = {}
+        for u in range(self.graph.num_vertices):
+            for v in self.graph.neighbors(u)[0].tolist():
+                key = (min(u, v), max(u, v))
+                if key not in self.validity:
+                    self.validity[key] = bool(rng.random() >= p_invalid)
+        self.calls: list[tuple[int, int]] = []
+
+    def valid(self, u: int, v: int) -> bool:
+        self.calls.append((u, v))
+        return self.validity[(min(u, v), max(u, v))]
+
+    def evaluated(self) -> set[frozenset[int]]:
+        return {frozenset(c) for c in self.calls}
+
+    def reset(self) -> None:
+        self.calls = []
+
+    def optimum(self) -> float:
+        """Dijkstra cost on the fully evaluated graph (inf when disconnected)."""
+        gr = self.graph
+        rows, cols, data = [], [], []
+        for u in range(gr.num_vertices):
+            ids, lens = gr.neighbors(u)
+            for v, w in zip(ids.tolist(), lens.tolist()):
+                if self.validity[(min(u, v), max(u, v))]:
+                    rows.append(u)
+                    cols.append(v)
+                    data.append(w)
+        m = csr_matrix((data, (rows, cols)), shape=(gr.num_vertices,) * 2)
+        return float(dijkstra(m, indices=gr.start)[gr.goal])
+
+
+def path_toy(k: int = 5) -> Toy:
+    """A corridor 0 - 1 - ... - k-1 along the x axis, all edges valid."""
+    toy = Toy.__new__(Toy)
+    pts = np.zeros((k, 3))
+    pts[:, 0] = np.arange(k)
+    edges = np.stack([np.arange(k - 1), np.arange(1, k)], axis=1)
+    toy.graph = QueryGraph(Roadmap.from_edges(pts, edges, {"radius": 1.0}), [pts[0], pts[-1]])
+    toy.validity = {(i, i + 1): True for i in range(k - 1)}
+    toy.calls = []
+    return toy
+
+
+def path_cost(graph: QueryGraph, vertices: list[int]) -> float:
+    c = [graph.config(v) for v in vertices]
+    return float(sum(np.abs(b - a).sum() for a, b in zip(c, c[1:])))
+
+
+def check_path(toy: Toy, res, constraints=frozenset()) -> None:
+    """The path runs start -> goal over valid edges or waits, honours constraints."""
+    gr = toy.graph
+    vs = res.vertices
+    assert vs[0] == gr.start and vs[-1] == gr.goal
+    assert res.configs.shape == (len(vs), gr.config(0).shape[0])
+    for t, (u, v) in enumerate(zip(vs, vs[1:])):
+        assert (u, v, t) not in constraints
+        if u != v:
+            assert toy.validity[(min(u, v), max(u, v))]
+    assert res.cost == pytest.approx(path_cost(gr, vs))
+
+
+seeds = st.integers(0, 2**31 - 1)
+
+# --------------------------------------------------------------------------- optimality
+
+
+@settings(max_examples=60, deadline=None)
+@given(seed=seeds, dim=st.sampled_from([3, 7]), exact=st.booleans(),
+       name=st.sampled_from(sorted(SEARCHES)))
+def test_cost_matches_dijkstra(seed, dim, exact, name):
+    toy = Toy(seed, dim=dim, exact=exact)
+    best = toy.optimum()
+    for eps in (1.0, 1.5, 3.0):
+        toy.reset()
+        res = SEARCHES[name](toy.graph, toy.valid, eps=eps)
+        if not np.isfinite(best):
+            assert res.status is Status.NO_SOLUTION and res.vertices == []
+            continue
+        assert res.status is Status.SOLVED
+        check_path(toy, res)
+        if eps == 1.0:
+            assert res.cost == pytest.approx(best)
+        assert best - 1e-9 <= res.cost <= eps * best + 1e-9
+        # Never the same motion twice in one run (in either direction).
+        assert max(Counter(frozenset(c) for c in toy.calls).values(), default=0) == 1
+        assert res.stats.vertex_expansions > 0 and res.stats.queue_operations > 0
+
+
+@pytest.mark.parametrize("name", sorted(SEARCHES))
+def test_disconnected_is_no_solution(name):
+    toy = Toy(3, n=30)
+    for key in toy.validity:
+        if toy.graph.goal in key:
+            toy.validity[key] = False
+    res = SEARCHES[name](toy.graph, toy.valid)
+    assert res.status is Status.NO_SOLUTION and not res.solved
+    assert res.cost == float("inf")
+
+
+@pytest.mark.parametrize("name", sorted(SEARCHES))
+def test_timeout(name):
+    toy = Toy(5)
+    res = SEARCHES[name](toy.graph, toy.valid, deadline=time.perf_counter() - 1.0)
+    assert res.status is Status.TIMEOUT
+
+
+# --------------------------------------------------------------------------- Proposition 3
+
+
+@settings(max_examples=150, deadline=None)
+@given(seed=seeds, dim=st.sampled_from([3, 7]), exact=st.booleans(),
+       eps=st.sampled_from([1.0, 2.0]), p_invalid=st.sampled_from([0.0, 0.2, 0.5]))
+def test_leastar_evaluates_subset_of_astar(seed, dim, exact, eps, p_invalid):
+    toy = Toy(seed, dim=dim, exact=exact, p_invalid=p_invalid)
+    a = astar(toy.graph, toy.valid, eps=eps)
+    by_astar = toy.evaluated()
+    toy.reset()
+    e = leastar(toy.graph, toy.valid, eps=eps)
+    assert toy.evaluated() <= by_astar
+    assert e.status is a.status
+    if eps == 1.0 and a.solved:
+        assert e.cost == pytest.approx(a.cost)
+
+
+def test_lazy_searches_evaluate_less_than_astar():
+    toy = Toy(11, n=150, dim=7, p_invalid=0.1)
+    counts = {}
+    for name, search in SEARCHES.items():
+        toy.reset()
+        assert search(toy.graph, toy.valid).solved
+        counts[name] = len(toy.calls)
+    assert counts["leastar"] <= counts["astar"] and counts["lazysp"] <= counts["astar"]
+
+
+# --------------------------------------------------------------------------- space-time
+
+
+@pytest.mark.parametrize("search", [astar, leastar])
+def test_corridor_constraint_resolved_by_waiting(search):
+    toy = path_toy(5)
+    plain = search(toy.graph, toy.valid)
+    assert plain.vertices == [0, 1, 2, 3, 4]
+    cons = frozenset({(1, 2, 1), (2, 3, 3)})
+    res = search(toy.graph, toy.valid, constraints=cons)
+    assert res.solved
+    check_path(toy, res, cons)
+    assert res.cost == pytest.approx(plain.cost)
+    assert len(res.vertices) > len(set(res.vertices))  # a wait
+
+
+@pytest.mark.parametrize("search", [astar, leastar])
+def test_vertex_wait_constraint_blocks_waiting(search):
+    toy = path_toy(4)
+    # Move 1->2 is forbidden at t=1 and waiting at 1 at t=1 too: wait at 0 instead.
+    cons = frozenset({(1, 2, 1), (1, 1, 1)})
+    res = search(toy.graph, toy.valid, constraints=cons)
+    check_path(toy, res, cons)
+    assert res.vertices[:3] == [0, 0, 1] and res.cost == pytest.approx(3.0)
+
+
+@pytest.mark.parametrize("search", [astar, leastar])
+def test_late_goal_wait_constraint_delays_arrival(search):
+    toy = path_toy(4)
+    cons = frozenset({(3, 3, 6)})
+    res = search(toy.graph, toy.valid, constraints=cons)
+    check_path(toy, res, cons)
+    # The arm may not sit at the goal during step 6, so it arrives at t >= 7.
+    assert len(res.vertices) >= 8 and res.vertices[-2] != 3
+    assert res.cost == pytest.approx(3.0)
+
+
+@settings(max_examples=40, deadline=None)
+@given(seed=seeds, dim=st.sampled_from([3, 7]))
+def test_unconstrained_spacetime_is_plain(seed, dim):
+    toy = Toy(seed, dim=dim)
+    for search in (astar, leastar):
+        toy.reset()
+        plain = search(toy.graph, toy.valid)
+        calls = toy.calls
+        toy.reset()
+        spt = search(toy.graph, toy.valid, constraints=frozenset())
+        assert toy.calls == calls
+        assert spt.status is plain.status and spt.vertices == plain.vertices
+        assert spt.cost == plain.cost
+        assert spt.stats.vertex_expansions == plain.stats.vertex_expansions
+
+
+@settings(max_examples=60, deadline=None)
+@given(seed=seeds, dim=st.sampled_from([3, 7]), k=st.integers(1, 12))
+def test_spacetime_astar_and_leastar_agree_under_constraints(seed, dim, k):
+    toy = Toy(seed, dim=dim, p_invalid=0.2)
+    rng = np.random.default_rng(seed)
+    plain = astar(toy.graph, toy.valid)
+    if not plain.solved:
+        return
+    # Block steps of the plain path (the ones CBS would add) and some random moves.
+    vs = plain.vertices
+    cons = set()
+    for _ in range(k):
+        if len(vs) > 1 and rng.random() < 0.7:
+            t = int(rng.integers(0, len(vs) - 1))
+            u, v = vs[t], vs[t + 1] if rng.random() < 0.8 else vs[t]
+        else:
+            u = int(rng.integers(0, toy.graph.num_vertices))
+            nb = toy.graph.neighbors(u)[0].tolist() + [u]
+            v, t = int(rng.choice(nb)), int(rng.integers(0, 8))
+        cons.add((u, v, t))
+    cons = frozenset(cons)
+    a = astar(toy.graph, toy.valid, constraints=cons)
+    e = leastar(toy.graph, toy.valid, constraints=cons)
+    assert a.status is e.status
+    if a.solved:
+        check_path(toy, a, cons)
+        check_path(toy, e, cons)
+        assert e.cost == pytest.approx(a.cost)
+        assert a.cost >= plain.cost - 1e-9
+
+
+def test_start_is_goal():
+    toy = path_toy(3)
+    gr = QueryGraph(toy.graph.roadmap, [toy.graph.config(1), toy.graph.config(1)])
+    for name, search in SEARCHES.items():
+        res = search(gr, toy.valid)
+        assert res.solved and res.vertices == [1] and res.cost == 0.0, name
