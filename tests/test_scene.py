@@ -1,0 +1,78 @@
+"""Bad scenes are rejected with exit status 2 and one line naming table and field."""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+from lazymapf.cli import main
+from lazymapf.scene import load_scene
+
+DEMO = Path(__file__).parent.parent / "lazymapf" / "scenes" / "three_pandas.toml"
+
+GOOD_ARM = """
+[[arms]]
+robot = "panda"
+base = [0.0, 0.0, 0.0]
+start = [0.0, -0.5, 0.0, -2.0, 0.0, 1.6, 0.8]
+goal = [0.5, -0.3, 0.2, -1.8, 0.1, 2.0, 0.3]
+"""
+
+BAD = {
+    "unknown robot": ('[[arms]]\nrobot = "r2d2"\nstart = [0.0]\ngoal = [0.0]\n', "[[arms]] #1 .robot"),
+    "wrong joint count": (GOOD_ARM.replace("start = [0.0, -0.5, 0.0, -2.0, 0.0, 1.6, 0.8]",
+                                           "start = [0.0, -0.5, 0.0]"), "[[arms]] #1 .start"),
+    "nan": (GOOD_ARM.replace("goal = [0.5,", "goal = [nan,"), "[[arms]] #1 .goal"),
+    "outside limits": (GOOD_ARM.replace("goal = [0.5,", "goal = [3.5,"), "[[arms]] #1 .goal"),
+    "start in collision": (GOOD_ARM + '[[obstacles]]\ntype = "sphere"\nradius = 0.3\nposition = [0.0, 0.0, 0.5]\n',
+                           "[[arms]] #1 .start"),
+    "unknown obstacle type": (GOOD_ARM + '[[obstacles]]\ntype = "donut"\nposition = [1.0, 1.0, 1.0]\n',
+                              "[[obstacles]] #1 .type"),
+    "missing mesh file": (GOOD_ARM + '[[obstacles]]\ntype = "mesh"\npath = "nope.stl"\nposition = [1.0, 1.0, 1.0]\n',
+                          "[[obstacles]] #1 .path"),
+    "missing urdf": ('[[arms]]\nurdf = "nope.urdf"\nstart = [0.0]\ngoal = [0.0]\n', "[[arms]] #1 .urdf"),
+    "not toml": ("[[arms]\nrobot = panda\n", "not valid TOML"),
+    "arms collide": (GOOD_ARM + GOOD_ARM.replace("base = [0.0, 0.0, 0.0]", "base = [0.05, 0.0, 0.0]"),
+                     "[[arms]] #2 .start"),
+    "unknown field": (GOOD_ARM.replace("base =", "bse ="), "[[arms]] #1"),
+    "negative size": (GOOD_ARM + '[[obstacles]]\ntype = "box"\nsize = [0.1, -0.1, 0.1]\nposition = [1.0, 1.0, 1.0]\n',
+                      "[[obstacles]] #1 .size"),
+    "bad planner": (GOOD_ARM + '[planner]\nname = "magic"\n', "[planner] .name"),
+}
+
+
+@pytest.mark.parametrize("case", sorted(BAD))
+def test_bad_scene_exits_2_with_one_line(case, tmp_path, capsys):
+    text, where = BAD[case]
+    path = tmp_path / "scene.toml"
+    path.write_text(text)
+    code = main(["plan", str(path), "--json", str(tmp_path / "out.json"), "-q"])
+    err = capsys.readouterr().err.strip()
+    assert code == 2
+    assert len(err.splitlines()) == 1, err
+    assert where in err, err
+    assert "Traceback" not in err
+    assert not (tmp_path / "out.json").exists()  # no JSON for rejected input
+
+
+def test_bad_scene_as_a_process_has_no_traceback(tmp_path):
+    path = tmp_path / "scene.toml"
+    path.write_text(BAD["unknown robot"][0])
+    proc = subprocess.run([sys.executable, "-m", "lazymapf.cli", "plan", str(path)],
+                          capture_output=True, text=True, timeout=120)
+    assert proc.returncode == 2
+    assert proc.stderr.strip().count("\n") == 0 and "Traceback" not in proc.stderr
+
+
+def test_missing_scene_file(tmp_path, capsys):
+    assert main(["plan", str(tmp_path / "nope.toml")]) == 2
+    assert "not found" in capsys.readouterr().err
+
+
+def test_demo_scene_loads():
+    scene = load_scene(DEMO)
+    assert scene.robot_names == ["panda", "panda", "panda"]
+    assert len(scene.world.obstacles) >= 4
