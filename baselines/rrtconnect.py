@@ -1,0 +1,263 @@
+"""RRT-Connect in the composite joint space of all arms (OMPL), as a baseline.
+
+The planner searches the product of every arm's joint box with OMPL's
+RRT-Connect. It asks the shared :class:`~lazymapf.evaluator.Evaluator` every
+collision question, so it is judged by the same rule as every other planner:
+
+* a composite state is valid when ``evaluator.composite_config_valid`` says so
+  (each arm's self-collision and obstacles, and every arm pair);
+* a motion is valid when ``evaluator.composite_motion_valid`` says so: the
+  straight line in the composite space, swept at the evaluator's resolution
+  in the max-norm, which bounds every arm's step. Each motion check is one
+  edge evaluation in the evaluator's counters.
+
+Output follows DESIGN.md: ``paths[i]`` holds arm i's configuration at every
+state of the composite solution path, so all arms share K waypoints (all arms
+move together along each composite segment); ``cost`` is the sum over arms of
+the L1 length.
+
+Options (``settings.options``):
+
+``simplify`` (bool, default False)
+    Run OMPL's ``PathSimplifier.simplify`` (shortcutting, vertex reduction,
+    B-spline smoothing) within what is left of the time limit. The simplified
+    path is the answer (``paths``, ``cost``); the unsimplified RRT-Connect
+    path's cost is ``extra["raw_cost"]`` and its waypoint count
+    ``extra["raw_waypoints"]``. Off by default, as in the paper.
+``range`` (float, optional)
+    RRT-Connect's maximum extension length (Euclidean, in the composite
+    space). By default OMPL's choice: 20 % of the space's maximum extent.
+
+Determinism: ``ompl.util.RNG.setSeed`` is called with a value derived from
+``settings.seed`` before any OMPL object exists, so one seed gives one path
+(OMPL reseeds its seed generator on every call, so several queries in one
+process each get their own seed's sequence). The termination condition is
+checked against the query's deadline; after the deadline every collision
+callback answers "invalid" so that RRT-Connect's inner connect loop cannot
+overrun it by more than one check. A solution found before the deadline is
+therefore unaffected, and runs that finish are reproducible.
+
+Timing and counters: ``Plan.time_s`` is the wall time of the query (OMPL
+set-up, search, optional simplification, path extraction). After that, every
+composite segment of the answer is re-checked once with the evaluator as a
+guard; the guard is not counted in ``time_s`` or ``stats`` (its count is in
+``extra["guard_edge_evaluations"]``), and a failing guard raises
+``RuntimeError`` because it would be a bug.
+
+``settings.eps`` and ``settings.max_ct_nodes`` mean nothing here; ``eps`` is
+copied into the Plan unchanged.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import asdict
+
+import numpy as np
+
+from lazymapf.evaluator import Evaluator
+from lazymapf.metric import path_length
+from lazymapf.problem import PlannerSettings, Problem
+from lazymapf.result import Plan, Stats, Status
+
+__all__ = ["RRTConnectPlanner", "ompl_seed"]
+
+
+def ompl_seed(seed: int) -> int:
+    """Map any integer seed to OMPL's valid range (positive, 31 bits; 0 is refused by OMPL)."""
+    return 1 + int(seed) % (2**31 - 1)
+
+
+def _counters(evaluator: Evaluator) -> dict:
+    return asdict(evaluator.counters)
+
+
+def _stats_since(evaluator: Evaluator, before: dict, time_s: float) -> Stats:
+    now = _counters(evaluator)
+    d = {k: now[k] - before[k] for k in now}
+    return Stats(edge_evaluations=d["edge_evaluations"], cache_hits=d["cache_hits"],
+                 config_checks=d["config_checks"], pair_checks=d["pair_checks"],
+                 pair_cache_hits=d["pair_cache_hits"], time_s=time_s)
+
+
+class RRTConnectPlanner:
+    """OMPL RRT-Connect over the composite configuration space (any number of arms >= 1).
+
+    ``simplify`` and ``range`` set defaults that ``settings.options`` overrides.
+    """
+
+    name = "rrtconnect"
+
+    def __init__(self, simplify: bool = False, range: float | None = None):
+        self.simplify = bool(simplify)
+        self.range = range
+
+    # ------------------------------------------------------------------
+    def plan(self, problem: Problem, evaluator: Evaluator, settings: PlannerSettings) -> Plan:
+        t0 = time.perf_counter()
+        deadline = t0 + float(settings.time_limit)
+        world = problem.world
+        dofs = world.dofs
+        dim = int(sum(dofs))
+        simplify = bool(settings.options.get("simplify", self.simplify))
+        rng_range = settings.options.get("range", self.range)
+        before = _counters(evaluator)
+
+        start = np.concatenate([np.asarray(q, dtype=float).reshape(-1) for q in problem.starts])
+        goal = np.concatenate([np.asarray(q, dtype=float).reshape(-1) for q in problem.goals])
+        if len(problem.starts) != world.num_arms or len(problem.goals) != world.num_arms \
+                or start.shape != (dim,) or goal.shape != (dim,):
+            raise ValueError(f"starts/goals do not match the world's arms (dofs {dofs})")
+        lower = np.concatenate([a.robot.lower for a in world.arms]).astype(float)
+        upper = np.concatenate([a.robot.upper for a in world.arms]).astype(float)
+
+        def failure(status: Status, **extra) -> Plan:
+            t = time.perf_counter() - t0
+            return Plan(status=status, planner=self.name, eps=float(settings.eps),
+                        paths=[np.zeros((0, d)) for d in dofs], cost=float("inf"), time_s=t,
+                        stats=_stats_since(evaluator, before, t), extra=extra)
+
+        for label, q in (("start", start), ("goal", goal)):
+            if np.any(q < lower - 1e-9) or np.any(q > upper + 1e-9):
+                return failure(Status.NO_SOLUTION, reason=f"{label} outside the joint limits")
+            if not evaluator.composite_config_valid(q):
+                return failure(Status.NO_SOLUTION, reason=f"{label} in collision")
+
+        if np.array_equal(start, goal):
+            t = time.perf_counter() - t0
+            return Plan(status=Status.SOLVED, planner=self.name, eps=float(settings.eps),
+                        paths=[p[None, :] for p in world.split(start)],
+                        cost=0.0, time_s=t, stats=_stats_since(evaluator, before, t),
+                        extra={"raw_cost": 0.0} if simplify else {})
+
+        states, raw, info = _solve(dim, lower, upper, start, goal, evaluator, settings.seed,
+                                   deadline, simplify, rng_range)
+        time_s = time.perf_counter() - t0
+        stats = _stats_since(evaluator, before, time_s)
+        stats.vertex_expansions = int(info.pop("tree_vertices", 0))
+        if states is None:
+            return Plan(status=Status.TIMEOUT, planner=self.name, eps=float(settings.eps),
+                        paths=[np.zeros((0, d)) for d in dofs], cost=float("inf"),
+                        time_s=time_s, stats=stats, extra=info)
+
+        # The endpoints are the query's exactly (OMPL copies them bit for bit).
+        if not (np.array_equal(states[0], start) and np.array_equal(states[-1], goal)):
+            raise RuntimeError("rrtconnect: OMPL's path does not run from the start to the goal")
+        guard_before = evaluator.counters.edge_evaluations
+        for k in range(len(states) - 1):
+            if not evaluator.composite_motion_valid(states[k], states[k + 1]):
+                raise RuntimeError(f"rrtconnect: segment {k} of OMPL's solution fails the "
+                                   "evaluator's motion check (bug)")
+        info["guard_edge_evaluations"] = evaluator.counters.edge_evaluations - guard_before
+
+        paths = [np.ascontiguousarray(p) for p in np.split(states, np.cumsum(dofs)[:-1], axis=1)]
+        cost = float(sum(path_length(p) for p in paths))
+        if simplify:
+            info["raw_cost"] = float(path_length(raw))
+            info["raw_waypoints"] = int(len(raw))
+        return Plan(status=Status.SOLVED, planner=self.name, eps=float(settings.eps),
+                    paths=paths, cost=cost, time_s=time_s, stats=stats, extra=info)
+
+
+def _solve(dim, lower, upper, start, goal, evaluator: Evaluator, seed: int, deadline: float,
+           simplify: bool, rng_range):
+    """Run OMPL. Every OMPL object stays local to this call.
+
+    Returns (states, raw_states, info): the answer's composite states, shape
+    (K, dim), or None without an exact solution; the unsimplified path; extras.
+    """
+    from ompl import base as ob
+    from ompl import geometric as og
+    from ompl import util as ou
+
+    # Before any SpaceInformation, sampler or planner draws its seed.
+    ou.setLogLevel(ou.LogLevel.LOG_NONE)
+    ou.RNG.setSeed(ompl_seed(seed))
+
+    clock = time.perf_counter
+    expired = [False]
+
+    def past_deadline() -> bool:
+        if not expired[0] and clock() >= deadline:
+            expired[0] = True
+        return expired[0]
+
+    space = ob.RealVectorStateSpace(dim)
+    bounds = ob.RealVectorBounds(dim)
+    for j in range(dim):
+        bounds.setLow(j, float(lower[j]))
+        bounds.setHigh(j, float(upper[j]))
+    space.setBounds(bounds)
+    si = ob.SpaceInformation(space)
+
+    def state_valid(s) -> bool:
+        if past_deadline():
+            return False
+        return bool(evaluator.composite_config_valid(np.array(s[0:dim], dtype=float)))
+
+    class _Motion(ob.MotionValidator):
+        """Straight composite motions through the shared evaluator (one edge evaluation each)."""
+
+        def __init__(self, space_information):
+            super().__init__(space_information)
+            self.checks = 0
+
+        def checkMotion(self, s1, s2) -> bool:
+            if past_deadline():
+                return False
+            self.checks += 1
+            return bool(evaluator.composite_motion_valid(np.array(s1[0:dim], dtype=float),
+                                                         np.array(s2[0:dim], dtype=float)))
+
+    si.setStateValidityChecker(state_valid)
+    motion = _Motion(si)  # referenced here for as long as si lives
+    si.setMotionValidator(motion)
+    si.setup()
+
+    s_start = si.allocState()
+    s_start[0:dim] = [float(x) for x in start]
+    s_goal = si.allocState()
+    s_goal[0:dim] = [float(x) for x in goal]
+    pdef = ob.ProblemDefinition(si)
+    pdef.setStartAndGoalStates(s_start, s_goal, 0.0)
+
+    planner = og.RRTConnect(si)
+    if rng_range is not None:
+        planner.setRange(float(rng_range))
+    planner.setProblemDefinition(pdef)
+    planner.setup()
+
+    ptc = ob.PlannerTerminationCondition(past_deadline)
+    status = planner.solve(ptc)
+    pd = ob.PlannerData(si)
+    planner.getPlannerData(pd)
+    info = {"tree_vertices": int(pd.numVertices()), "range": float(planner.getRange()),
+            "ompl_status": str(status.asString())}
+    exact = bool(pdef.hasExactSolution()) and not bool(pdef.hasApproximateSolution())
+    if not exact:
+        info["motion_checks"] = motion.checks
+        return None, None, info
+
+    path = pdef.getSolutionPath()
+    raw = _states(path, dim)
+    states = raw
+    if simplify:
+        if past_deadline():
+            info["simplified"] = False
+        else:
+            simplifier = og.PathSimplifier(si)
+            simplifier.simplify(path, ob.PlannerTerminationCondition(past_deadline), True)
+            states = _states(path, dim)
+            # The simplifier must keep the exact endpoints; if it did not, keep the raw path.
+            if not (np.array_equal(states[0], start) and np.array_equal(states[-1], goal)):
+                states = raw
+                info["simplified"] = False
+            else:
+                info["simplified"] = True
+                info["simplify_cut_by_deadline"] = bool(expired[0])
+    info["motion_checks"] = motion.checks
+    return states, raw, info
+
+
+def _states(path, dim: int) -> np.ndarray:
+    return np.array([s[0:dim] for s in path.getStates()], dtype=float).reshape(-1, dim)
