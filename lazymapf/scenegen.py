@@ -1,0 +1,159 @@
+"""Generated scenes of the paper's experiments, in scene-file form.
+
+``tabletop``: one arm on a table with a back wall, a ceiling and 4 / 8 / 12
+random boxes (Section VI-A). ``workcell``: 2-5 arms close together (bases
+0.6-0.8 m apart on a line or a ring) among random boxes, and ``shelf``: arms
+in front of a shelf (Section VI-B). Queries are sampled so that every start
+and goal is jointly collision-free. Everything is deterministic per seed.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+from robots import load_robot
+
+from .scene import Scene, SceneError, parse_scene
+
+TABLE_TOP = 0.0
+
+
+def _box(size, position, rpy=(0.0, 0.0, 0.0)) -> dict:
+    return {"type": "box", "size": [float(s) for s in size], "position": [float(p) for p in position],
+            "rpy": [float(a) for a in rpy]}
+
+
+def tabletop_obstacles(rng: np.random.Generator, boxes: int, extent=(1.6, 1.6),
+                       center=(0.3, 0.0), ceiling=1.45) -> list[dict]:
+    """Table (top at z = 0), back wall, ceiling and ``boxes`` random boxes on the table."""
+    cx, cy = center
+    ex, ey = extent
+    obs = [
+        _box([ex, ey, 0.05], [cx, cy, TABLE_TOP - 0.025]),
+        _box([0.05, ey, ceiling], [cx - ex / 2 + 0.325, cy, ceiling / 2]),  # back wall
+        _box([ex, ey, 0.05], [cx, cy, ceiling + 0.025]),  # ceiling
+    ]
+    for _ in range(boxes):
+        w, d, h = rng.uniform([0.05, 0.05, 0.10], [0.20, 0.20, 0.50])
+        x = rng.uniform(cx - ex / 2 + 0.55, cx + ex / 2 - 0.1)
+        y = rng.uniform(cy - ey / 2 + 0.1, cy + ey / 2 - 0.1)
+        obs.append(_box([w, d, h], [x, y, TABLE_TOP + h / 2], [0.0, 0.0, rng.uniform(-np.pi, np.pi)]))
+    return obs
+
+
+def workcell_bases(arms: int, spacing: float = 0.7, layout: str = "auto") -> list[list[float]]:
+    """Base positions 'spacing' apart: a line for 2-3 arms, a ring for more."""
+    if layout == "auto":
+        layout = "line" if arms <= 3 else "ring"
+    if layout == "line":
+        return [[spacing * i - spacing * (arms - 1) / 2, 0.0, 0.0] for i in range(arms)]
+    # Neighbours on a ring of this radius are 'spacing' apart.
+    radius = spacing / (2 * np.sin(np.pi / arms))
+    return [[radius * np.cos(2 * np.pi * i / arms), radius * np.sin(2 * np.pi * i / arms), 0.0]
+            for i in range(arms)]
+
+
+def _arm_yaw(base, layout_center=(0.0, 0.0)) -> float:
+    """Arms face away from the cell's centre, so neighbours share the space between them."""
+    dx, dy = base[0] - layout_center[0], base[1] - layout_center[1]
+    return float(np.arctan2(dy, dx)) if abs(dx) + abs(dy) > 1e-9 else 0.0
+
+
+def workcell_obstacles(rng: np.random.Generator, bases, boxes: int) -> list[dict]:
+    """A floor under the arms and random boxes between and around them, clear of the bases."""
+    b = np.array(bases)
+    lo, hi = b[:, :2].min(axis=0) - 0.8, b[:, :2].max(axis=0) + 0.8
+    size = hi - lo
+    obs = [_box([size[0], size[1], 0.05], [*(lo + hi) / 2, TABLE_TOP - 0.025])]
+    while len(obs) < boxes + 1:
+        w, d, h = rng.uniform([0.05, 0.05, 0.05], [0.15, 0.15, 0.35])
+        xy = rng.uniform(lo + 0.2, hi - 0.2)
+        if np.min(np.linalg.norm(b[:, :2] - xy, axis=1)) < 0.3:
+            continue  # keep the bases' surroundings free
+        z = rng.uniform(TABLE_TOP + h / 2, 0.9)
+        obs.append(_box([w, d, h], [xy[0], xy[1], z], [0.0, 0.0, rng.uniform(-np.pi, np.pi)]))
+    return obs
+
+
+def shelf_obstacles(bases, depth: float = 0.35, levels=(0.25, 0.6, 0.95)) -> list[dict]:
+    """A shelf along +x in front of arms on a line (boards and side walls) and a floor."""
+    b = np.array(bases)
+    x0, x1 = b[:, 0].min() - 0.5, b[:, 0].max() + 0.5
+    y = 0.55
+    width = x1 - x0
+    obs = [_box([width + 1.0, 2.0, 0.05], [(x0 + x1) / 2, 0.0, TABLE_TOP - 0.025])]
+    for z in levels:
+        obs.append(_box([width, depth, 0.02], [(x0 + x1) / 2, y + depth / 2, z]))
+    for x in np.linspace(x0, x1, len(bases) + 1):
+        obs.append(_box([0.02, depth, levels[-1] + 0.1], [x, y + depth / 2, (levels[-1] + 0.1) / 2]))
+    obs.append(_box([width, 0.02, levels[-1] + 0.1], [(x0 + x1) / 2, y + depth, (levels[-1] + 0.1) / 2]))
+    return obs
+
+
+def sample_queries(robots: list[str], bases, obstacles: list[dict], rng: np.random.Generator,
+                   count: int, yaws=None, max_tries: int = 20000) -> list[Scene]:
+    """``count`` scenes with random, jointly collision-free starts and goals."""
+    loaded = [load_robot(r) for r in robots]
+    yaws = yaws if yaws is not None else [0.0] * len(robots)
+    scenes: list[Scene] = []
+    for _ in range(max_tries):
+        if len(scenes) == count:
+            break
+        arms = [{"robot": name, "base": list(map(float, base)), "base_rpy": [0.0, 0.0, float(yaw)],
+                 "start": r.sample_uniform(rng).tolist(), "goal": r.sample_uniform(rng).tolist()}
+                for name, r, base, yaw in zip(robots, loaded, bases, yaws)]
+        try:
+            scenes.append(parse_scene({"arms": arms, "obstacles": obstacles}))
+        except SceneError:
+            continue
+    if len(scenes) < count:
+        raise RuntimeError(f"found only {len(scenes)} of {count} free queries in {max_tries} tries")
+    return scenes
+
+
+def scene_to_toml(scene: Scene, extra: dict | None = None, header: str = "") -> str:
+    """Serialise a scene to the TOML scene format (flat tables, float lists)."""
+    def fmt(v):
+        if isinstance(v, str):
+            return f'"{v}"'
+        if isinstance(v, (list, tuple, np.ndarray)):
+            return "[" + ", ".join(fmt(x) for x in v) + "]"
+        if isinstance(v, float):
+            return repr(round(v, 6))
+        return repr(v)
+
+    lines = [f"# {line}" for line in header.splitlines()] + ([""] if header else [])
+    world = scene.world
+    for i, arm in enumerate(world.arms):
+        lines += ["[[arms]]", f"robot = {fmt(arm.robot.name)}",
+                  f"base = {fmt(arm.base.translation.tolist())}",
+                  f"base_rpy = {fmt(_rpy(arm.base))}",
+                  f"start = {fmt(scene.problem.starts[i].tolist())}",
+                  f"goal = {fmt(scene.problem.goals[i].tolist())}", ""]
+    for ob in world.obstacles:
+        lines += ["[[obstacles]]", f"type = {fmt(ob.kind)}"]
+        lines += [f"{k} = {fmt(v)}" for k, v in ob.params.items()]
+        lines += [f"position = {fmt(ob.placement.translation.tolist())}",
+                  f"rpy = {fmt(_rpy(ob.placement))}", ""]
+    for table, values in (extra or {}).items():
+        lines += [f"[{table}]"] + [f"{k} = {fmt(v)}" for k, v in values.items()] + [""]
+    return "\n".join(lines)
+
+
+def _rpy(M) -> list[float]:
+    import pinocchio as pin
+
+    return pin.rpy.matrixToRpy(M.rotation).tolist()
+
+
+def write_scenes(scenes: list[Scene], directory: Path, stem: str, extra: dict | None = None,
+                 header: str = "") -> list[Path]:
+    directory.mkdir(parents=True, exist_ok=True)
+    out = []
+    for k, sc in enumerate(scenes):
+        p = directory / f"{stem}_q{k:02d}.toml"
+        p.write_text(scene_to_toml(sc, extra, header))
+        out.append(p)
+    return out
