@@ -1,0 +1,174 @@
+"""Roadmap parameters and the project's per-robot defaults."""
+
+from __future__ import annotations
+
+import hashlib
+import json
+import math
+from dataclasses import asdict, dataclass, fields, replace
+from functools import lru_cache
+
+import numpy as np
+from scipy.signal import fftconvolve
+
+from robots import Robot
+
+# The paper's settings (Section VI) for its 7-DoF KUKA arm: n -> (m_dist, r).
+PAPER_TABLE: dict[int, tuple[float, float]] = {
+    1000: (3.0, 5.0),
+    5000: (2.7, 4.5),
+    10000: (2.5, 4.2),
+    20000: (2.2, 4.0),
+    40000: (2.0, 3.5),
+}
+# That arm's joint ranges (KUKA LBR iiwa 14 datasheet: +-170, +-120, +-170,
+# +-120, +-170, +-120, +-175 degrees), the reference the table is scaled from.
+REFERENCE_EXTENTS = np.radians([340.0, 240.0, 340.0, 240.0, 340.0, 240.0, 350.0])
+# The paper's radius gives its own arm only ~7 neighbours per vertex at
+# n=1000 (fewer after self-collision edges go); defaults never go below this.
+MIN_EXPECTED_DEGREE = 10.0
+# Grid step (rad) of the L1-distance law used for scaling.
+_GRID = 0.002
+
+
+@dataclass(frozen=True)
+class RoadmapParams:
+    """How a roadmap is built.
+
+    ``n``: target vertex count; ``m_dist``: minimum L1 distance between
+    vertices; ``radius``: L1 connection radius; ``max_count``: consecutive
+    rejections that end sampling; ``seed``: sampler seed; ``resolution``:
+    max-norm step of the swept self-collision check of edges.
+    """
+
+    n: int
+    m_dist: float
+    radius: float
+    max_count: int = 2000
+    seed: int = 0
+    resolution: float = 0.05
+
+    def __post_init__(self) -> None:
+        if not (isinstance(self.n, (int, np.integer)) and self.n >= 1):
+            raise ValueError(f"roadmap n must be a positive integer, got {self.n!r}")
+        for name in ("m_dist", "radius", "resolution"):
+            v = getattr(self, name)
+            if not (isinstance(v, (int, float)) and math.isfinite(v) and v >= 0):
+                raise ValueError(f"roadmap {name} must be a finite non-negative number, got {v!r}")
+        if not self.radius > 0 or not self.resolution > 0:
+            raise ValueError("roadmap radius and resolution must be positive")
+        if not (isinstance(self.max_count, (int, np.integer)) and self.max_count >= 1):
+            raise ValueError(f"roadmap max_count must be a positive integer, got {self.max_count!r}")
+        # Normalise numpy scalars so that to_dict() is JSON-ready and hashes agree.
+        for f in fields(self):
+            v = getattr(self, f.name)
+            object.__setattr__(self, f.name, int(v) if f.type == "int" else float(v))
+
+    def to_dict(self) -> dict:
+        return asdict(self)
+
+    @classmethod
+    def from_dict(cls, d: dict) -> "RoadmapParams":
+        return cls(**{f.name: d[f.name] for f in fields(cls) if f.name in d})
+
+    def digest(self) -> str:
+        """sha256 of the canonical JSON form: the cache key part for the params."""
+        return hashlib.sha256(json.dumps(self.to_dict(), sort_keys=True).encode()).hexdigest()
+
+    def replace(self, **changes) -> "RoadmapParams":
+        return replace(self, **changes)
+
+    @classmethod
+    def for_robot(cls, robot: Robot, n: int = 1000, **overrides) -> "RoadmapParams":
+        """The project's defaults for ``robot`` at ``n`` vertices.
+
+        Base values are the paper's (m_dist, r) for its 7-DoF arm, looked up by
+        ``n``: interpolated linearly in log n between table sizes, and
+        extrapolated outside [1000, 40000] by the law m, r ~ n^(-1/7) (which
+        keeps vertex density and expected degree constant).
+
+        Scaling rule for other robots: keep the two volume ratios of the
+        reference arm at the same n -- the fraction of the joint box
+        covered by one L1 ball of radius m_dist (how hard sampling is) and by
+        one of radius r (expected degree) -- so ``vol_d(B_x) / V`` is equal,
+        with ``vol_d(B_x) = (2x)^d / d!`` and ``V`` the product of joint
+        ranges. For a 7-DoF arm this is scaling by the geometric-mean range
+        ratio; for other dof it also accounts for the dimension. See
+        :func:`scale_length`.
+
+        Measured at n=1000 (seed 0, resolution 0.05; largest-component
+        fraction, degree min/mean/max, edges):
+
+        - panda (m 2.95, r 4.91): 1.000, degree 1/17.2/51, 8583 edges
+        - ur5_limited (m 3.25, r 5.08): 1.000, degree 5/25.7/58, 12868 edges
+        - xarm7 (m 4.67, r 7.78): 1.000, degree 3/21.0/58, 10516 edges
+        """
+        base_m, base_r = paper_defaults(n)
+        lo, up = robot.lower, robot.upper
+        radius = max(scale_length(base_r, lo, up), radius_for_degree(lo, up, n, MIN_EXPECTED_DEGREE))
+        p = cls(n=n, m_dist=scale_length(base_m, lo, up), radius=radius)
+        return replace(p, **overrides) if overrides else p
+
+
+def paper_defaults(n: int) -> tuple[float, float]:
+    """(m_dist, r) for the paper's 7-DoF arm at ``n`` vertices."""
+    sizes = sorted(PAPER_TABLE)
+    lo, hi = sizes[0], sizes[-1]
+    if n <= lo or n >= hi:
+        ref = lo if n <= lo else hi
+        f = (ref / n) ** (1.0 / len(REFERENCE_EXTENTS))
+        m, r = PAPER_TABLE[ref]
+        return m * f, r * f
+    x = np.log(n)
+    logs = np.log(sizes)
+    m = float(np.interp(x, logs, [PAPER_TABLE[s][0] for s in sizes]))
+    r = float(np.interp(x, logs, [PAPER_TABLE[s][1] for s in sizes]))
+    return m, r
+
+
+@lru_cache(maxsize=64)
+def _l1_cdf(extents: tuple[float, ...]) -> tuple[np.ndarray, np.ndarray]:
+    """CDF of the L1 distance between two uniform points of the joint box.
+
+    Per joint, |x - y| for x, y uniform on a range e has the triangular
+    density 2(e - t)/e^2; the L1 distance is their sum, so its law is the
+    convolution, computed on a grid of bin masses.
+    """
+    h = _GRID
+    total = sum(extents)
+    mass = np.ones(1)
+    for e in extents:
+        edges = np.minimum(np.arange(int(math.ceil(e / h)) + 1) * h, e)
+        cdf = 1.0 - (1.0 - edges / e) ** 2
+        mass = fftconvolve(mass, np.diff(cdf))
+    mass = np.clip(mass, 0.0, None)
+    # A sum of d bin indices underestimates the sum of values by d*h/2 on average.
+    t = (np.arange(len(mass)) + 1) * h + (len(extents) - 1) * h / 2
+    cdf = np.minimum(np.cumsum(mass) / mass.sum(), 1.0)
+    return np.minimum(t, total), np.maximum.accumulate(cdf)
+
+
+def pair_fraction(lower: np.ndarray, upper: np.ndarray, x: float) -> float:
+    """P(L1 distance <= x) for two uniform points in the box [lower, upper]."""
+    t, cdf = _l1_cdf(_extents(lower, upper))
+    return float(np.interp(x, t, cdf, left=0.0, right=1.0))
+
+
+def _quantile(lower: np.ndarray, upper: np.ndarray, p: float) -> float:
+    t, cdf = _l1_cdf(_extents(lower, upper))
+    return float(np.interp(p, cdf, t))
+
+
+def _extents(lower: np.ndarray, upper: np.ndarray) -> tuple[float, ...]:
+    return tuple(round(float(e), 9) for e in np.asarray(upper, float) - np.asarray(lower, float))
+
+
+def scale_length(x_ref: float, lower: np.ndarray, upper: np.ndarray) -> float:
+    """The L1 length with the same pair fraction in this box as ``x_ref`` in the reference box."""
+    p = pair_fraction(-REFERENCE_EXTENTS / 2, REFERENCE_EXTENTS / 2, x_ref)
+    return _quantile(lower, upper, p)
+
+
+def radius_for_degree(lower: np.ndarray, upper: np.ndarray, n: int, degree: float) -> float:
+    """The L1 radius at which n uniform vertices have ``degree`` neighbours on average."""
+    return _quantile(lower, upper, min(1.0, degree / max(n - 1, 1)))
