@@ -16,6 +16,7 @@ import numpy as np
 from robots import load_robot
 
 from .scene import Scene, SceneError, parse_scene
+from .world import Obstacle, make_obstacle, se3
 
 TABLE_TOP = 0.0
 
@@ -23,6 +24,13 @@ TABLE_TOP = 0.0
 def _box(size, position, rpy=(0.0, 0.0, 0.0)) -> dict:
     return {"type": "box", "size": [float(s) for s in size], "position": [float(p) for p in position],
             "rpy": [float(a) for a in rpy]}
+
+
+def random_boxes(rng: np.random.Generator, count: int, low=(-0.7, -0.7, 0.0),
+                 high=(0.7, 0.7, 0.9)) -> list[Obstacle]:
+    """Randomly placed and oriented boxes (sides 5-25 cm), for checks and benchmarks."""
+    return [make_obstacle("box", se3(rng.uniform(low, high), rng.uniform(-np.pi, np.pi, 3)),
+                          size=rng.uniform(0.05, 0.25, 3)) for _ in range(count)]
 
 
 def tabletop_obstacles(rng: np.random.Generator, boxes: int, extent=(1.6, 1.6),

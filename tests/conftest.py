@@ -9,12 +9,6 @@ from lazymapf.world import World, make_obstacle, se3
 from robots import load_robot
 
 
-def random_boxes(rng: np.random.Generator, count: int, low=(-0.7, -0.7, 0.0), high=(0.7, 0.7, 0.9)):
-    """Boxes scattered around an arm at the origin (sizes 5-25 cm)."""
-    return [make_obstacle("box", se3(rng.uniform(low, high), rng.uniform(-np.pi, np.pi, 3)),
-                          size=rng.uniform(0.05, 0.25, 3)) for _ in range(count)]
-
-
 @pytest.fixture(scope="session")
 def panda():
     return load_robot("panda")

@@ -8,10 +8,10 @@ import pinocchio as pin
 import pytest
 
 from lazymapf.evaluator import Evaluator
+from lazymapf.scenegen import random_boxes
 from lazymapf.world import World, make_obstacle, se3
 from robots import load_robot
 
-from conftest import random_boxes
 
 
 def direct_collides(world: World, i: int, q: np.ndarray) -> bool:
