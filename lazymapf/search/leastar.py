@@ -38,10 +38,6 @@ def leastar(graph: SearchGraph, valid: EdgeValid, eps: float = 1.0,
     pushes = pops = expansions = 0
 
     def expand(s: int) -> None:
-        # Entry: (f(e), f(v0), -g(v0), v0, -g_new, v1). After f(e), ties follow
-        # A*'s vertex order on the source, (f, -g, id), then A*'s order on the
-        # target: LEA* then never evaluates an edge of a vertex A* would not
-        # expand, even on exact f-ties (Proposition 3).
         nonlocal pushes, expansions
         expansions += 1
         gs = g[s]
@@ -53,7 +49,7 @@ def leastar(graph: SearchGraph, valid: EdgeValid, eps: float = 1.0,
             # An edge that cannot improve g(v1) now never will with this g(v0):
             # a better g(v0) queues a fresh copy.
             if gn < g.get(s1, inf):
-                heappush(heap, (gn + h[x], fs, -gs, s, -gn, s1))
+                heappush(heap, _entry(gn + h[x], fs, gs, s, gn, s1))
                 pushes += 1
 
     status, found = Status.NO_SOLUTION, -1
@@ -66,13 +62,13 @@ def leastar(graph: SearchGraph, valid: EdgeValid, eps: float = 1.0,
         if clock.expired():
             status = Status.TIMEOUT
             break
-        f_e, _, neg_gs, s, neg_gn, s1 = heappop(heap)
+        item = heappop(heap)
         pops += 1
-        if best <= f_e:
+        if best <= item[0]:
             break
-        if g[s] < -neg_gs:
+        s, s1, gs, gn = _payload(item)
+        if g[s] < gs:
             continue  # stale: g(v0) improved since this entry was keyed
-        gn = -neg_gn
         if gn >= g.get(s1, inf):
             continue  # v1 already reached as cheaply: no evaluation needed
         v, x = s % n, s1 % n
@@ -88,3 +84,30 @@ def leastar(graph: SearchGraph, valid: EdgeValid, eps: float = 1.0,
     stats.vertex_expansions += expansions
     stats.queue_operations += pushes + pops
     return tree_result(graph, status, stats, t0, found, g, parent)
+
+
+def _entry(f_e: float, f_src: float, g_src: float, src: int, g_new: float, dst: int) -> tuple:
+    """Queue entry for edge src -> dst, ordered by f(e) and then A*'s tie-breaking.
+
+    Equal f(e) is common with an L1 heuristic (every edge that heads straight
+    for the goal keeps f), and the order within a tie decides which edges get
+    evaluated. The order mirrors A* (ties to larger g, then smaller id) so that
+    LEA* never evaluates an edge of a vertex A* would not expand (Prop. 3):
+
+    - edges whose source has a smaller f stand for A*'s already generated open
+      vertices: they go first, ordered like A*'s open list, by the target's
+      (-g, id);
+    - edges that keep (or, with eps > 1, lower) the source's f continue A*'s
+      expansion from the source: ordered by the source's A* key (f, -g, id),
+      then the target's (-g, id).
+    """
+    if f_src < f_e:
+        return (f_e, 0, -g_new, dst, -g_src, src)
+    return (f_e, 1, f_src, -g_src, src, -g_new, dst)
+
+
+def _payload(item: tuple) -> tuple[int, int, float, float]:
+    """(src, dst, g_src, g_new) of a queue entry built by :func:`_entry`."""
+    if item[1]:
+        return item[4], item[6], -item[3], -item[5]
+    return item[5], item[3], -item[4], -item[2]
