@@ -1,0 +1,120 @@
+"""The ``roadmap build`` and ``roadmap info`` subcommands."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+import numpy as np
+from scipy.sparse import csr_matrix
+from scipy.sparse.csgraph import connected_components
+
+from robots import RobotLoadError, load_robot
+
+from .build import build_roadmap
+from .cache import cache_path
+from .graph import Roadmap
+from .params import RoadmapParams
+from .storage import RoadmapFileError, load_roadmap, save_roadmap
+
+
+def add_roadmap_commands(subparsers: argparse._SubParsersAction) -> argparse.ArgumentParser:
+    """Add ``roadmap build`` and ``roadmap info`` to a CLI's subparsers."""
+    parser = subparsers.add_parser("roadmap", help="build or inspect per-robot roadmaps")
+    sub = parser.add_subparsers(dest="roadmap_command", required=True)
+
+    build = sub.add_parser("build", help="build a roadmap (into the cache unless --out is given)")
+    _add_param_options(build, robot_required=True)
+    build.add_argument("--out", metavar="FILE", help="write here instead of the cache")
+    build.add_argument("--no-progress", action="store_true", help="no progress bars")
+    build.set_defaults(func=_guarded(_cmd_build))
+
+    info = sub.add_parser("info", help="statistics of a roadmap file or of a cached roadmap")
+    info.add_argument("file", nargs="?", metavar="FILE", help="a roadmap .npz file")
+    _add_param_options(info, robot_required=False)
+    info.set_defaults(func=_guarded(_cmd_info))
+    return parser
+
+
+def _add_param_options(p: argparse.ArgumentParser, robot_required: bool) -> None:
+    p.add_argument("--robot", required=robot_required, metavar="NAME", help="robot name")
+    p.add_argument("--n", type=int, default=1000, help="vertex count (default 1000)")
+    p.add_argument("--m-dist", type=float, help="minimum L1 vertex distance (default: per robot)")
+    p.add_argument("--radius", type=float, help="L1 connection radius (default: per robot)")
+    p.add_argument("--seed", type=int, help="sampling seed (default 0)")
+
+
+def _guarded(cmd):
+    """Turn the expected user errors into one stderr line and exit status 2."""
+    def run(args: argparse.Namespace) -> int:
+        try:
+            return cmd(args)
+        except (RobotLoadError, RoadmapFileError, ValueError) as exc:
+            print(f"lazymapf: error: {exc}", file=sys.stderr)
+            return 2
+    return run
+
+
+def _params(robot, args: argparse.Namespace) -> RoadmapParams:
+    overrides = {k: v for k, v in (("m_dist", args.m_dist), ("radius", args.radius), ("seed", args.seed))
+                 if v is not None}
+    return RoadmapParams.for_robot(robot, n=args.n, **overrides)
+
+
+def _cmd_build(args: argparse.Namespace) -> int:
+    robot = load_robot(args.robot)
+    params = _params(robot, args)
+    rm = build_roadmap(robot, params, progress=not args.no_progress)
+    path = save_roadmap(rm, args.out if args.out else cache_path(robot, params))
+    _print_info(rm, path)
+    return 0
+
+
+def _cmd_info(args: argparse.Namespace) -> int:
+    if (args.file is None) == (args.robot is None):
+        raise ValueError("roadmap info needs either FILE or --robot NAME")
+    if args.file is not None:
+        path = Path(args.file)
+        rm = load_roadmap(path)
+    else:
+        robot = load_robot(args.robot)
+        params = _params(robot, args)
+        path = cache_path(robot, params)
+        if not path.exists():
+            raise ValueError(f"no cached roadmap for {robot.name} with {params}; "
+                             f"run: lazymapf roadmap build --robot {robot.name} --n {params.n}")
+        rm = load_roadmap(path, expect_identity=robot.identity, expect_params=params)
+    _print_info(rm, path)
+    return 0
+
+
+def roadmap_stats(rm: Roadmap) -> dict:
+    """Vertex and edge counts, degree min/mean/max, components, largest-component fraction."""
+    n = rm.num_vertices
+    deg = np.diff(rm.indptr)
+    adj = csr_matrix((np.ones(len(rm.indices)), rm.indices, rm.indptr), shape=(n, n))
+    ncomp, labels = connected_components(adj, directed=False) if n else (0, np.zeros(0, int))
+    return {
+        "vertices": n,
+        "edges": rm.num_edges,
+        "degree_min": int(deg.min()) if n else 0,
+        "degree_mean": float(deg.mean()) if n else 0.0,
+        "degree_max": int(deg.max()) if n else 0,
+        "components": int(ncomp),
+        "largest_component_fraction": float(np.bincount(labels).max() / n) if n else 0.0,
+    }
+
+
+def _print_info(rm: Roadmap, path: Path) -> None:
+    s = roadmap_stats(rm)
+    p = rm.meta.get("params", {})
+    print(f"file: {path}")
+    print(f"robot: {rm.meta.get('robot', '?')} (identity {str(rm.meta.get('robot_identity', '?'))[:12]})")
+    print("params: " + ", ".join(f"{k}={v:.4g}" if isinstance(v, float) else f"{k}={v}"
+                                 for k, v in p.items()))
+    print(f"vertices: {s['vertices']}")
+    print(f"edges: {s['edges']}")
+    print(f"degree: min {s['degree_min']} mean {s['degree_mean']:.2f} max {s['degree_max']}")
+    print(f"components: {s['components']} (largest {s['largest_component_fraction']:.1%} of vertices)")
+    print(f"build time: {rm.meta.get('build_time_s', float('nan')):.2f} s")

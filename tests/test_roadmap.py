@@ -1,0 +1,326 @@
+"""Roadmap building, storage, cache, query attachment and the roadmap commands."""
+
+from __future__ import annotations
+
+import argparse
+import logging
+from concurrent.futures import ProcessPoolExecutor
+
+import numpy as np
+import pytest
+from scipy.spatial.distance import pdist
+
+from lazymapf.evaluator import Evaluator
+from lazymapf.roadmap import (QueryGraph, Roadmap, RoadmapFileError, RoadmapParams, build_roadmap,
+                              connect, get_roadmap, load_roadmap, save_roadmap, sparse_sampling)
+from lazymapf.roadmap import build as build_mod
+from lazymapf.roadmap import cache as cache_mod
+from lazymapf.roadmap import storage as storage_mod
+from lazymapf.roadmap.cache import cache_path, default_cache_dir
+from lazymapf.roadmap.commands import add_roadmap_commands
+from lazymapf.roadmap.params import PAPER_TABLE, REFERENCE_EXTENTS, paper_defaults, scale_length
+from lazymapf.world import World, se3
+from robots import load_robot
+
+ARRAYS = ("vertices", "indptr", "indices", "lengths")
+
+
+@pytest.fixture(scope="module")
+def robot():
+    return load_robot("panda")
+
+
+@pytest.fixture(scope="module")
+def params(robot):
+    return RoadmapParams.for_robot(robot, n=200, resolution=0.1)
+
+
+@pytest.fixture(scope="module")
+def roadmap(robot, params):
+    return build_roadmap(robot, params, progress=False)
+
+
+def fresh_evaluator(robot, resolution):
+    return Evaluator(World([(robot, se3([0, 0, 0]))], []), resolution=resolution, cache=False)
+
+
+def snapshot(rm: Roadmap) -> dict[str, np.ndarray]:
+    return {k: getattr(rm, k).copy() for k in ARRAYS}
+
+
+def assert_same_arrays(a: Roadmap, b: Roadmap) -> None:
+    for k in ARRAYS:
+        x, y = getattr(a, k), getattr(b, k)
+        assert x.dtype == y.dtype and x.shape == y.shape and x.tobytes() == y.tobytes(), k
+
+
+# -- vertices ----------------------------------------------------------------
+def test_vertices_spaced_and_self_collision_free(robot, params, roadmap):
+    v = roadmap.vertices
+    assert v.shape == (params.n, robot.dof)
+    assert pdist(v, "cityblock").min() >= params.m_dist
+    assert np.all(v >= robot.lower) and np.all(v <= robot.upper)
+    ev = fresh_evaluator(robot, params.resolution)
+    assert all(ev.config_valid(0, q) for q in v)
+
+
+def test_sampling_stops_at_max_count(robot):
+    # A huge m_dist leaves room for few vertices: sampling must end by rejections.
+    v = sparse_sampling(robot, 1000, m_dist=25.0, max_count=50, seed=3, progress=False)
+    assert 1 <= len(v) < 1000
+    assert len(v) == 1 or pdist(v, "cityblock").min() >= 25.0
+
+
+def test_same_seed_identical_other_seed_differs(robot):
+    a = sparse_sampling(robot, 120, 3.0, seed=7, progress=False)
+    b = sparse_sampling(robot, 120, 3.0, seed=7, progress=False)
+    c = sparse_sampling(robot, 120, 3.0, seed=8, progress=False)
+    assert a.tobytes() == b.tobytes()
+    assert a.shape == c.shape and not np.array_equal(a, c)
+
+
+def test_densification_keeps_old_vertices(robot, roadmap, params):
+    old = roadmap.vertices
+    m_new = params.m_dist * 0.8
+    dense = sparse_sampling(robot, len(old) + 150, m_new, seed=1, initial=old, progress=False)
+    assert len(dense) == len(old) + 150
+    assert dense[:len(old)].tobytes() == old.tobytes()
+    new = dense[len(old):]
+    assert pdist(new, "cityblock").min() >= m_new
+    assert np.abs(new[:, None, :] - old[None, :, :]).sum(axis=2).min() >= m_new
+    # build_roadmap densifies from a Roadmap as well.
+    rm = build_roadmap(robot, params.replace(n=len(old) + 20, m_dist=m_new), progress=False,
+                       initial=roadmap)
+    assert rm.vertices[:len(old)].tobytes() == old.tobytes()
+    assert rm.meta["initial_vertices"] == len(old)
+
+
+# -- edges -------------------------------------------------------------------
+def test_connect_matches_brute_force():
+    rng = np.random.default_rng(0)
+    v = rng.uniform(-1, 1, size=(80, 4))
+    d = np.abs(v[:, None] - v[None]).sum(axis=2)
+    want = np.argwhere(np.triu(d <= 1.5, k=1))
+    got = connect(v, 1.5)
+    assert got.dtype == np.int64 and np.array_equal(got, want)
+
+
+def test_edges_within_radius_and_self_collision_free(robot, params, roadmap):
+    ev = fresh_evaluator(robot, params.resolution)
+    edges = roadmap.edge_list()
+    assert len(edges) > 0
+    v = roadmap.vertices
+    assert np.abs(v[edges[:, 0]] - v[edges[:, 1]]).sum(axis=1).max() <= params.radius
+    assert all(ev.motion_valid(0, v[a], v[b]) for a, b in edges)
+    # The candidates that were dropped really are in self-collision.
+    stored = {tuple(e) for e in edges.tolist()}
+    dropped = [e for e in connect(v, params.radius).tolist() if tuple(e) not in stored]
+    assert len(dropped) == roadmap.meta["candidate_edges"] - len(edges)
+    assert not any(ev.motion_valid(0, v[a], v[b]) for a, b in dropped)
+
+
+def test_csr_symmetric_with_l1_lengths(roadmap):
+    n = roadmap.num_vertices
+    src = np.repeat(np.arange(n), np.diff(roadmap.indptr))
+    fwd = set(zip(src.tolist(), roadmap.indices.tolist()))
+    assert fwd == {(b, a) for a, b in fwd}
+    assert all(a != b for a, b in fwd)
+    l1 = np.abs(roadmap.vertices[src] - roadmap.vertices[roadmap.indices]).sum(axis=1)
+    np.testing.assert_array_equal(roadmap.lengths, l1)
+    assert roadmap.num_edges == len(fwd) // 2
+
+
+def test_serial_equals_process_pool(robot, params, roadmap, monkeypatch):
+    # Small chunks, so that the work really is split over both workers.
+    monkeypatch.setattr(build_mod, "CHUNK", 97)
+    with ProcessPoolExecutor(2) as pool:
+        rm = build_roadmap(robot, params, executor=pool, progress=False)
+    assert_same_arrays(rm, roadmap)
+    # The default: a local pool once there are enough edges.
+    monkeypatch.setattr(build_mod, "PARALLEL_THRESHOLD", 1)
+    assert_same_arrays(build_roadmap(robot, params, progress=False), roadmap)
+
+
+def test_meta(robot, params, roadmap):
+    m = roadmap.meta
+    assert m["robot_identity"] == robot.identity and m["robot"] == "panda"
+    assert m["params"] == params.to_dict() and m["seed"] == params.seed
+    assert m["format_version"] == storage_mod.FORMAT_VERSION and m["build_time_s"] >= 0
+    assert roadmap.radius == params.radius
+
+
+# -- params ------------------------------------------------------------------
+def test_paper_table_and_reference_scaling():
+    for n, (m, r) in PAPER_TABLE.items():
+        assert paper_defaults(n) == pytest.approx((m, r))
+    m_mid, r_mid = paper_defaults(2000)
+    assert 2.7 < m_mid < 3.0 and 4.5 < r_mid < 5.0
+    small, big = paper_defaults(200), paper_defaults(80000)
+    assert small[0] > 3.0 and big[0] < 2.0
+    # The reference arm's own box maps every length to itself.
+    lo, up = -REFERENCE_EXTENTS / 2, REFERENCE_EXTENTS / 2
+    for x in (2.0, 3.0, 5.0):
+        assert scale_length(x, lo, up) == pytest.approx(x, rel=1e-3)
+    # A box twice as wide in every joint doubles lengths.
+    assert scale_length(3.0, 2 * lo, 2 * up) == pytest.approx(6.0, rel=1e-2)
+
+
+def test_params_validation_and_overrides(robot):
+    p = RoadmapParams.for_robot(robot, n=500, seed=4, radius=4.0)
+    assert p.seed == 4 and p.radius == 4.0 and p.n == 500
+    assert RoadmapParams.from_dict(p.to_dict()) == p and p.digest() == RoadmapParams.from_dict(p.to_dict()).digest()
+    assert p.digest() != p.replace(seed=5).digest()
+    for bad in ({"n": 0}, {"radius": 0.0}, {"m_dist": float("nan")}, {"max_count": 0}, {"resolution": -1.0}):
+        with pytest.raises(ValueError):
+            p.replace(**bad)
+
+
+# -- storage -----------------------------------------------------------------
+def test_save_load_round_trip(tmp_path, robot, params, roadmap):
+    path = save_roadmap(roadmap, tmp_path / "rm.npz")
+    rm = load_roadmap(path, expect_identity=robot.identity, expect_params=params)
+    assert_same_arrays(rm, roadmap)
+    assert rm.meta == roadmap.meta
+    assert [p.name for p in tmp_path.iterdir()] == ["rm.npz"]  # no temp file left behind
+
+
+def test_corrupted_file_refused(tmp_path, roadmap):
+    path = save_roadmap(roadmap, tmp_path / "rm.npz")
+    data = bytearray(path.read_bytes())
+    mid = len(data) // 2
+    data[mid:mid + 8] = bytes(b ^ 0xFF for b in data[mid:mid + 8])
+    path.write_bytes(bytes(data))
+    with pytest.raises(RoadmapFileError, match="rm.npz"):
+        load_roadmap(path)
+
+
+def test_truncated_file_refused(tmp_path, roadmap):
+    path = save_roadmap(roadmap, tmp_path / "rm.npz")
+    path.write_bytes(path.read_bytes()[: path.stat().st_size // 2])
+    with pytest.raises(RoadmapFileError, match="rm.npz"):
+        load_roadmap(path)
+
+
+def test_mismatch_refused(tmp_path, robot, params, roadmap, monkeypatch):
+    path = save_roadmap(roadmap, tmp_path / "rm.npz")
+    with pytest.raises(RoadmapFileError, match="identity"):
+        load_roadmap(path, expect_identity="0" * 64)
+    with pytest.raises(RoadmapFileError, match="params"):
+        load_roadmap(path, expect_params=params.replace(seed=99))
+    with pytest.raises(RoadmapFileError, match="no such file"):
+        load_roadmap(tmp_path / "missing.npz")
+    monkeypatch.setattr(storage_mod, "FORMAT_VERSION", 99)
+    save_roadmap(roadmap, tmp_path / "v99.npz")
+    monkeypatch.undo()
+    with pytest.raises(RoadmapFileError, match="version"):
+        load_roadmap(tmp_path / "v99.npz")
+    assert issubclass(RoadmapFileError, ValueError)
+
+
+# -- cache -------------------------------------------------------------------
+def test_default_cache_dir(monkeypatch, tmp_path):
+    monkeypatch.setenv("LAZYMAPF_CACHE", str(tmp_path / "a"))
+    assert default_cache_dir() == tmp_path / "a"
+    monkeypatch.delenv("LAZYMAPF_CACHE")
+    monkeypatch.setenv("XDG_CACHE_HOME", str(tmp_path / "x"))
+    assert default_cache_dir() == tmp_path / "x" / "lazymapf"
+    monkeypatch.delenv("XDG_CACHE_HOME")
+    assert str(default_cache_dir()).endswith(".cache/lazymapf")
+
+
+def test_get_roadmap_caches_and_rebuilds_after_corruption(tmp_path, robot, monkeypatch, caplog):
+    p = RoadmapParams.for_robot(robot, n=40, resolution=0.1)
+    first = get_roadmap(robot, p, cache_dir=tmp_path, progress=False)
+    path = cache_path(robot, p, tmp_path)
+    assert path.is_file()
+    assert cache_path(robot, p.replace(seed=1), tmp_path) != path
+
+    def no_build(*a, **k):
+        raise AssertionError("should have loaded from the cache")
+
+    monkeypatch.setattr(cache_mod, "build_roadmap", no_build)
+    assert_same_arrays(get_roadmap(robot, p, cache_dir=tmp_path), first)
+    monkeypatch.undo()
+
+    path.write_bytes(path.read_bytes()[:100])
+    with caplog.at_level(logging.WARNING, logger="lazymapf.roadmap.cache"):
+        again = get_roadmap(robot, p, cache_dir=tmp_path, progress=False)
+    assert "rebuilding" in caplog.text
+    assert_same_arrays(again, first)
+    assert_same_arrays(load_roadmap(path), first)
+
+
+# -- query attachment --------------------------------------------------------
+def _free_config(robot, rng):
+    ev = fresh_evaluator(robot, 0.1)
+    while True:
+        q = robot.sample_uniform(rng)
+        if ev.config_valid(0, q):
+            return q
+
+
+def test_query_graph_attaches_without_touching_roadmap(robot, roadmap):
+    rng = np.random.default_rng(5)
+    before = snapshot(roadmap)
+    q0, q1 = _free_config(robot, rng), _free_config(robot, rng)
+    qg = QueryGraph(roadmap, [q0, q1])
+    n, r = roadmap.num_vertices, roadmap.radius
+    assert (qg.start, qg.goal) == (n, n + 1) and qg.num_vertices == n + 2
+    for vid, q in ((qg.start, q0), (qg.goal, q1)):
+        d = np.abs(roadmap.vertices - q).sum(axis=1)
+        near = set(np.flatnonzero(d <= r).tolist())
+        ids, lens = qg.neighbors(vid)
+        assert set(ids.tolist()) & set(range(n)) == near and near
+        for u, length in zip(ids.tolist(), lens.tolist()):
+            assert length == pytest.approx(np.abs(qg.config(u) - q).sum())
+            assert vid in qg.neighbors(u)[0].tolist()  # attached both ways
+    for k, a in before.items():
+        assert getattr(roadmap, k).tobytes() == a.tobytes(), k
+
+
+def test_query_graph_fallback_and_vertex_queries(robot, roadmap):
+    before = snapshot(roadmap)
+    q = _free_config(robot, np.random.default_rng(6))
+    qg = QueryGraph(roadmap, [q, roadmap.vertices[3]], radius=1e-3, k_fallback=5)
+    ids, _ = qg.neighbors(qg.start)
+    d = np.abs(roadmap.vertices - q).sum(axis=1)
+    assert set(ids.tolist()) == set(np.argsort(d)[:5].tolist())
+    assert qg.goal == 3  # a query on a roadmap vertex is that vertex
+    h = qg.heuristic(qg.goal, eps=2.0)
+    assert h[3] == 0 and h[qg.start] == pytest.approx(2 * np.abs(q - roadmap.vertices[3]).sum())
+    for k, a in before.items():
+        assert getattr(roadmap, k).tobytes() == a.tobytes(), k
+
+
+# -- commands ----------------------------------------------------------------
+def _run(argv):
+    parser = argparse.ArgumentParser(prog="lazymapf")
+    add_roadmap_commands(parser.add_subparsers(dest="command", required=True))
+    args = parser.parse_args(argv)
+    return args.func(args)
+
+
+def test_commands_build_and_info(tmp_path, capsys, monkeypatch):
+    monkeypatch.setenv("LAZYMAPF_CACHE", str(tmp_path / "cache"))
+    out = tmp_path / "p.npz"
+    assert _run(["roadmap", "build", "--robot", "panda", "--n", "30", "--seed", "2",
+                 "--out", str(out), "--no-progress"]) == 0
+    assert out.is_file()
+    capsys.readouterr()
+    assert _run(["roadmap", "info", str(out)]) == 0
+    text = capsys.readouterr().out
+    assert "vertices: 30" in text and "components:" in text and str(out) in text
+    # --robot looks in the cache, which is still empty.
+    assert _run(["roadmap", "info", "--robot", "panda", "--n", "30"]) == 2
+    assert capsys.readouterr().err.startswith("lazymapf: error: no cached roadmap")
+
+
+def test_commands_errors(tmp_path, capsys):
+    assert _run(["roadmap", "build", "--robot", "no_such_arm"]) == 2
+    err = capsys.readouterr().err
+    assert err.startswith("lazymapf: error:") and err.count("\n") == 1
+    bad = tmp_path / "bad.npz"
+    bad.write_bytes(b"not a zip")
+    assert _run(["roadmap", "info", str(bad)]) == 2
+    err = capsys.readouterr().err
+    assert "bad.npz" in err and err.count("\n") == 1
