@@ -154,19 +154,47 @@ def test_timeout(name):
 # --------------------------------------------------------------------------- Proposition 3
 
 
-@settings(max_examples=150, deadline=None)
-@given(seed=seeds, dim=st.sampled_from([3, 7]), exact=st.booleans(),
-       eps=st.sampled_from([1.0, 2.0]), p_invalid=st.sampled_from([0.0, 0.2, 0.5]))
-def test_leastar_evaluates_subset_of_astar(seed, dim, exact, eps, p_invalid):
-    toy = Toy(seed, dim=dim, exact=exact, p_invalid=p_invalid)
+def assert_leastar_subset(toy: Toy, eps: float) -> None:
     a = astar(toy.graph, toy.valid, eps=eps)
     by_astar = toy.evaluated()
     toy.reset()
     e = leastar(toy.graph, toy.valid, eps=eps)
     assert toy.evaluated() <= by_astar
     assert e.status is a.status
-    if eps == 1.0 and a.solved:
+    if a.solved:
         assert e.cost == pytest.approx(a.cost)
+
+
+@settings(max_examples=300, deadline=None)
+@given(seed=seeds, dim=st.sampled_from([3, 7]), exact=st.booleans(),
+       p_invalid=st.sampled_from([0.0, 0.2, 0.5]))
+def test_leastar_evaluates_subset_of_astar(seed, dim, exact, p_invalid):
+    """Proposition 3 (eps = 1, a consistent heuristic), compared as unordered pairs."""
+    assert_leastar_subset(Toy(seed, dim=dim, exact=exact, p_invalid=p_invalid), 1.0)
+
+
+@pytest.mark.parametrize("seed", [35, 46, 141, 219, 222])
+def test_leastar_subset_on_exact_ties(seed):
+    """Graphs on which LEA* breaking f(e)-ties by the source's (-g, id) alone,
+    without first putting edges from lower-f sources ahead, evaluates edges A*
+    never does."""
+    assert_leastar_subset(Toy(seed, dim=3 + 4 * (seed % 2), p_invalid=0.5), 1.0)
+
+
+@settings(max_examples=100, deadline=None)
+@given(seed=seeds, dim=st.sampled_from([3, 7]), exact=st.booleans(),
+       eps=st.sampled_from([1.5, 2.0, 3.0]), p_invalid=st.sampled_from([0.0, 0.2, 0.5]))
+def test_leastar_inflated_evaluates_no_more_than_astar(seed, dim, exact, eps, p_invalid):
+    """eps > 1 makes eps * L1 inconsistent, which Proposition 3 assumes away: the
+    subset can fail (e.g. Toy(1155, dim=7, p_invalid=0.5) at eps = 2: keys are no longer
+    monotone, so LEA* may evaluate out of a vertex A* closes the search without). Fewer evaluations held on every graph tried."""
+    toy = Toy(seed, dim=dim, exact=exact, p_invalid=p_invalid)
+    a = astar(toy.graph, toy.valid, eps=eps)
+    n_astar = len(toy.evaluated())
+    toy.reset()
+    e = leastar(toy.graph, toy.valid, eps=eps)
+    assert len(toy.evaluated()) <= n_astar
+    assert e.status is a.status
 
 
 def test_lazy_searches_evaluate_less_than_astar():
