@@ -187,7 +187,8 @@ def test_leastar_subset_on_exact_ties(seed):
 def test_leastar_inflated_evaluates_no_more_than_astar(seed, dim, exact, eps, p_invalid):
     """eps > 1 makes eps * L1 inconsistent, which Proposition 3 assumes away: the
     subset can fail (e.g. Toy(1155, dim=7, p_invalid=0.5) at eps = 2: keys are no longer
-    monotone, so LEA* may evaluate out of a vertex A* closes the search without). Fewer evaluations held on every graph tried."""
+    monotone, so LEA* may evaluate out of a vertex A* never expands). Fewer
+    evaluations held on every graph tried."""
     toy = Toy(seed, dim=dim, exact=exact, p_invalid=p_invalid)
     a = astar(toy.graph, toy.valid, eps=eps)
     n_astar = len(toy.evaluated())
