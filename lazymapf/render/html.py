@@ -20,24 +20,29 @@ from __future__ import annotations
 import base64
 import html as _html
 import math
+import warnings
 from pathlib import Path
 
 import coal
-import meshcat.geometry as mg
 import numpy as np
 import pinocchio as pin
 import umsgpack
-from meshcat.animation import Animation
-from meshcat.commands import SetAnimation
-from meshcat.servers.tree import SceneTree, find_node, walk
-from meshcat.visualizer import Visualizer
+
+# meshcat imports its zmq server module, which imports a deprecated pyzmq module
+with warnings.catch_warnings():
+    warnings.simplefilter("ignore", DeprecationWarning)
+    import meshcat.geometry as mg
+    from meshcat.animation import Animation
+    from meshcat.servers.tree import SceneTree, find_node, walk
+    from meshcat.visualizer import Visualizer
 
 from ..world import World
 
 __all__ = ["RecordingWindow", "render_html", "render_plan", "ARM_COLORS"]
 
 #: Per-arm colours (0xRRGGBB), cycled when there are more arms.
-ARM_COLORS = (0xD62728, 0x1F5FD6, 0x2CA02C, 0xFF7F0E, 0x9467BD, 0x17BECF, 0xE377C2, 0x8C564B)
+ARM_COLORS = (0xD62728, 0x1F5FD6, 0x2CA02C, 0xFF7F0E,
+              0x9467BD, 0x17BECF, 0xE377C2, 0x8C564B)
 OBSTACLE_COLOR = 0x8A8F98
 
 
@@ -91,20 +96,23 @@ class RecordingWindow:
         return out + self.animations
 
     def get_scene(self) -> str:
-        js = (Path(mg.__file__).parent / "viewer" / "dist" / "main.min.js").read_text(encoding="utf-8")
+        js = (Path(mg.__file__).parent / "viewer" / "dist" / "main.min.js").read_text("utf-8")
         blobs = ",\n".join('"%s"' % base64.b64encode(b).decode("ascii") for b in self.commands())
         target = ""
         if self.camera_target is not None:
             target = "viewer.controls.target.set(%r, %r, %r); viewer.controls.update();" % tuple(
                 self.camera_target)
-        return _PAGE.format(title=_html.escape(self.title), mainminjs=js.replace("</script", "<\\/script"),
-                            commands=blobs, target=target)
+        return _PAGE.format(title=_html.escape(self.title), commands=blobs, target=target,
+                            mainminjs=js.replace("</script", "<\\/script"))
 
 
 _PAGE = """<!DOCTYPE html>
 <html>
 <head><meta charset="utf-8"><title>{title}</title>
-<style>body {{ margin: 0; }} #meshcat-pane {{ width: 100vw; height: 100vh; overflow: hidden; }}</style>
+<style>
+body {{ margin: 0; }}
+#meshcat-pane {{ width: 100vw; height: 100vh; overflow: hidden; }}
+</style>
 </head>
 <body>
 <div id="meshcat-pane"></div>
@@ -214,12 +222,15 @@ class GeometryConverter:
         if isinstance(shape, coal.Sphere):
             return mg.Sphere(float(shape.radius))
         if isinstance(shape, coal.Cylinder):
-            return _Placed(mg.Cylinder(2.0 * float(shape.halfLength), float(shape.radius)), self._CYL_TO_Z)
+            cyl = mg.Cylinder(2.0 * float(shape.halfLength), float(shape.radius))
+            return _Placed(cyl, self._CYL_TO_Z)
         if isinstance(shape, coal.Capsule):
             r, h = float(shape.radius), float(shape.halfLength)
             return self._mesh(("capsule", r, h), lambda: _revolved(r, h, True))
         if isinstance(shape, coal.Cone):
-            return _Placed(mg.Cylinder(2.0 * float(shape.halfLength), 0.0, float(shape.radius)), self._CYL_TO_Z)
+            cone = mg.Cylinder(2.0 * float(shape.halfLength),  # apex at +z, as in Coal
+                               radiusTop=0.0, radiusBottom=float(shape.radius))
+            return _Placed(cone, self._CYL_TO_Z)
         if isinstance(shape, coal.Ellipsoid):
             return mg.Ellipsoid(list(np.asarray(shape.radii)))
         key = mesh_key if mesh_key is not None else id(shape)
@@ -278,8 +289,10 @@ def _obstacle_radius(ob) -> float:
         return 0.5 * float(np.linalg.norm(p["size"]))
     if ob.kind == "sphere":
         return float(p["radius"])
-    if ob.kind in ("cylinder", "capsule"):
-        return float(math.hypot(p["radius"], 0.5 * p["length"])) + (p["radius"] if ob.kind == "capsule" else 0)
+    if ob.kind == "cylinder":
+        return float(math.hypot(p["radius"], 0.5 * p["length"]))
+    if ob.kind == "capsule":
+        return float(p["radius"] + 0.5 * p["length"])
     ob.shape.computeLocalAABB()
     return float(ob.shape.aabb_radius) + float(np.linalg.norm(ob.shape.aabb_center))
 
@@ -296,7 +309,8 @@ def _frame_camera(vis: Visualizer, points: np.ndarray) -> None:
     direction /= np.linalg.norm(direction)
     distance = radius / math.tan(math.radians(75.0 / 2)) * 0.95
     eye = center + direction * distance
-    # three.js is y-up: meshcat's scene root and the camera's "rotated" frame map (x, y, z) -> (x, z, -y)
+    # three.js is y-up: meshcat's scene root and the camera's "rotated" frame
+    # map (x, y, z) -> (x, z, -y)
     vis["/Cameras/default"].set_transform(np.eye(4))
     vis["/Cameras/default/rotated/<object>"].set_property("position", _three(eye))
     # OrbitControls looks at (and orbits about) its target, in three.js world coordinates;
@@ -326,11 +340,13 @@ def render_html(world: World, paths: list[np.ndarray], out_path, *, geometry: st
     paths = [np.atleast_2d(np.asarray(p, dtype=float)) for p in paths]
     ks = {len(p) for p in paths}
     if len(ks) != 1 or 0 in ks:
-        raise ValueError(f"every path needs the same, non-zero number of waypoints; got {sorted(ks)}")
+        raise ValueError(f"every path needs the same, non-zero number of waypoints; "
+                         f"got {sorted(ks)}")
     K = ks.pop()
     for arm, p in zip(world.arms, paths):
         if p.shape[1] != arm.dof:
-            raise ValueError(f"arm {arm.index}: path has {p.shape[1]} columns, arm has {arm.dof} dof")
+            raise ValueError(f"arm {arm.index}: path has {p.shape[1]} columns, "
+                             f"arm has {arm.dof} dof")
 
     window = RecordingWindow(title or "lazymapf plan")
     vis = Visualizer(window=window)
@@ -339,7 +355,8 @@ def render_html(world: World, paths: list[np.ndarray], out_path, *, geometry: st
     points = []
 
     for ob in world.obstacles:
-        g = conv.convert(ob.shape, ("obstacle", ob.params.get("path"), tuple(ob.params.get("scale", ()))))
+        key = ("obstacle", ob.params.get("path"), tuple(ob.params.get("scale", ())))
+        g = conv.convert(ob.shape, key)
         if g is None:
             continue
         node = root["obstacles"][_node_name(ob.name, "")]
@@ -383,6 +400,9 @@ def render_html(world: World, paths: list[np.ndarray], out_path, *, geometry: st
             points += [M[:3, 3] for M in _joint_poses(arm.model, data, path[0], joints).values()]
         points.append(arm.base.translation)
 
+    # a light, neutral backdrop instead of meshcat's blue sky: the arms' colours stand out
+    vis["/Background"].set_property("top_color", [0.97, 0.97, 0.98])
+    vis["/Background"].set_property("bottom_color", [0.78, 0.80, 0.83])
     pts = np.array(points, dtype=float).reshape(-1, 3)
     reach = 0.15  # links extend beyond their joint origins
     _frame_camera(vis, np.vstack([pts - reach, pts + reach]))
