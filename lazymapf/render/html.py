@@ -262,7 +262,7 @@ def _node_name(name: str, prefix: str) -> str:
     return "".join(c if c.isalnum() or c in "-_." else "_" for c in name)
 
 
-def _moving_joints(model: pin.Model, geom: pin.GeometryModel) -> list[int]:
+def _parent_joints(geom: pin.GeometryModel) -> list[int]:
     return sorted({go.parentJoint for go in geom.geometryObjects})
 
 
@@ -371,14 +371,14 @@ def render_html(world: World, paths: list[np.ndarray], out_path, *, geometry: st
         color = ARM_COLORS[arm.index % len(ARM_COLORS)]
         geom = arm.collision if geometry == "collision" else arm.visual
         data = arm.model.createData()
-        joints = _moving_joints(arm.model, geom)
+        joints = _parent_joints(geom)
         node = root[f"arm{arm.index}"]
         _draw_arm(node, conv, arm, geom, _mat(color))
         if show_start_goal:
             for tag, q, alpha in (("start", path[0], 0.18), ("goal", path[-1], 0.30)):
                 ghost = root[f"arm{arm.index}_{tag}"]
                 _draw_arm(ghost, conv, arm, arm.collision, _mat(color, alpha))
-                cj = _moving_joints(arm.model, arm.collision)
+                cj = _parent_joints(arm.collision)
                 for j, M in _joint_poses(arm.model, data, q, cj).items():
                     ghost[f"j{j}"].set_transform(M)
         for j, M in _joint_poses(arm.model, data, path[0], joints).items():
