@@ -165,12 +165,22 @@ def test_paper_table_and_reference_scaling():
     assert scale_length(3.0, 2 * lo, 2 * up) == pytest.approx(6.0, rel=1e-2)
 
 
+def test_paper_arm_gets_the_paper_values():
+    iiwa = load_robot("iiwa14")
+    for n in (5000, 10000, 40000):  # above the degree floor
+        p = RoadmapParams.for_robot(iiwa, n=n)
+        assert (p.m_dist, p.radius) == pytest.approx(PAPER_TABLE[n], rel=2e-3)
+    assert RoadmapParams.for_robot(iiwa).m_dist == pytest.approx(3.0, rel=2e-3)
+
+
 def test_params_validation_and_overrides(robot):
     p = RoadmapParams.for_robot(robot, n=500, seed=4, radius=4.0)
     assert p.seed == 4 and p.radius == 4.0 and p.n == 500
-    assert RoadmapParams.from_dict(p.to_dict()) == p and p.digest() == RoadmapParams.from_dict(p.to_dict()).digest()
+    again = RoadmapParams.from_dict(p.to_dict())
+    assert again == p and again.digest() == p.digest()
     assert p.digest() != p.replace(seed=5).digest()
-    for bad in ({"n": 0}, {"radius": 0.0}, {"m_dist": float("nan")}, {"max_count": 0}, {"resolution": -1.0}):
+    for bad in ({"n": 0}, {"radius": 0.0}, {"m_dist": float("nan")}, {"max_count": 0},
+                {"resolution": -1.0}):
         with pytest.raises(ValueError):
             p.replace(**bad)
 

@@ -52,7 +52,8 @@ def check_motions(spec: RobotSpec, resolution: float, q0: np.ndarray, q1: np.nda
     pool, dask) can ship it.
     """
     ev = _worker_evaluator(spec, float(resolution))
-    return np.fromiter((ev.motion_valid(0, a, b) for a, b in zip(q0, q1)), dtype=bool, count=len(q0))
+    return np.fromiter((ev.motion_valid(0, a, b) for a, b in zip(q0, q1)), dtype=bool,
+                       count=len(q0))
 
 
 def check_edges(robot: Robot, vertices: np.ndarray, edges: np.ndarray, resolution: float,
@@ -70,7 +71,8 @@ def check_edges(robot: Robot, vertices: np.ndarray, edges: np.ndarray, resolutio
     bounds = list(range(0, m, CHUNK)) + [m]
     chunks = list(zip(bounds[:-1], bounds[1:]))
     show = progress and sys.stderr.isatty()
-    bar = tqdm(total=m, desc=f"checking edges {robot.name}", unit="e", disable=not show, leave=False)
+    bar = tqdm(total=m, desc=f"checking edges {robot.name}", unit="e", disable=not show,
+               leave=False)
     own = None
     if executor is None and m >= PARALLEL_THRESHOLD and (os.cpu_count() or 1) > 1:
         executor = own = ProcessPoolExecutor(max_workers=os.cpu_count())

@@ -26,7 +26,8 @@ def default_cache_dir() -> Path:
     return base / "lazymapf"
 
 
-def cache_path(robot: Robot, params: RoadmapParams, cache_dir: str | os.PathLike | None = None) -> Path:
+def cache_path(robot: Robot, params: RoadmapParams,
+               cache_dir: str | os.PathLike | None = None) -> Path:
     """Where the roadmap of ``robot`` built with ``params`` is cached."""
     root = Path(cache_dir) if cache_dir is not None else default_cache_dir()
     safe = "".join(c if c.isalnum() or c in "-_" else "_" for c in robot.name)

@@ -57,8 +57,8 @@ def _guarded(cmd):
 
 
 def _params(robot, args: argparse.Namespace) -> RoadmapParams:
-    overrides = {k: v for k, v in (("m_dist", args.m_dist), ("radius", args.radius), ("seed", args.seed))
-                 if v is not None}
+    given = {"m_dist": args.m_dist, "radius": args.radius, "seed": args.seed}
+    overrides = {k: v for k, v in given.items() if v is not None}
     return RoadmapParams.for_robot(robot, n=args.n, **overrides)
 
 
@@ -108,13 +108,17 @@ def roadmap_stats(rm: Roadmap) -> dict:
 
 def _print_info(rm: Roadmap, path: Path) -> None:
     s = roadmap_stats(rm)
+    # Field order, not the file's sorted JSON order.
     p = rm.meta.get("params", {})
+    p = {k: p[k] for k in RoadmapParams.__dataclass_fields__ if k in p}
     print(f"file: {path}")
-    print(f"robot: {rm.meta.get('robot', '?')} (identity {str(rm.meta.get('robot_identity', '?'))[:12]})")
+    identity = str(rm.meta.get("robot_identity", "?"))[:12]
+    print(f"robot: {rm.meta.get('robot', '?')} (identity {identity})")
     print("params: " + ", ".join(f"{k}={v:.4g}" if isinstance(v, float) else f"{k}={v}"
                                  for k, v in p.items()))
     print(f"vertices: {s['vertices']}")
     print(f"edges: {s['edges']}")
     print(f"degree: min {s['degree_min']} mean {s['degree_mean']:.2f} max {s['degree_max']}")
-    print(f"components: {s['components']} (largest {s['largest_component_fraction']:.1%} of vertices)")
+    print(f"components: {s['components']} "
+          f"(largest {s['largest_component_fraction']:.1%} of vertices)")
     print(f"build time: {rm.meta.get('build_time_s', float('nan')):.2f} s")

@@ -25,7 +25,8 @@ PAPER_TABLE: dict[int, tuple[float, float]] = {
 # +-120, +-170, +-120, +-175 degrees), the reference the table is scaled from.
 REFERENCE_EXTENTS = np.radians([340.0, 240.0, 340.0, 240.0, 340.0, 240.0, 350.0])
 # The paper's radius gives its own arm only ~7 neighbours per vertex at
-# n=1000 (fewer after self-collision edges go); defaults never go below this.
+# n=1000, and sparser graphs fragment. 10 for uniform points is ~9 after
+# SparseSampling's spacing and self-collision edge removal.
 MIN_EXPECTED_DEGREE = 10.0
 # Grid step (rad) of the L1-distance law used for scaling.
 _GRID = 0.002
@@ -58,7 +59,8 @@ class RoadmapParams:
         if not self.radius > 0 or not self.resolution > 0:
             raise ValueError("roadmap radius and resolution must be positive")
         if not (isinstance(self.max_count, (int, np.integer)) and self.max_count >= 1):
-            raise ValueError(f"roadmap max_count must be a positive integer, got {self.max_count!r}")
+            raise ValueError(f"roadmap max_count must be a positive integer, "
+                             f"got {self.max_count!r}")
         # Normalise numpy scalars so that to_dict() is JSON-ready and hashes agree.
         for f in fields(self):
             v = getattr(self, f.name)
@@ -84,28 +86,43 @@ class RoadmapParams:
 
         Base values are the paper's (m_dist, r) for its 7-DoF arm, looked up by
         ``n``: interpolated linearly in log n between table sizes, and
-        extrapolated outside [1000, 40000] by the law m, r ~ n^(-1/7) (which
-        keeps vertex density and expected degree constant).
+        extrapolated outside [1000, 40000] by m, r ~ n^(-1/7) (constant
+        density of vertex balls away from the joint-box boundary; the degree
+        floor below makes up for the boundary at small n).
 
-        Scaling rule for other robots: keep the two volume ratios of the
-        reference arm at the same n -- the fraction of the joint box
-        covered by one L1 ball of radius m_dist (how hard sampling is) and by
-        one of radius r (expected degree) -- so ``vol_d(B_x) / V`` is equal,
-        with ``vol_d(B_x) = (2x)^d / d!`` and ``V`` the product of joint
-        ranges. For a 7-DoF arm this is scaling by the geometric-mean range
-        ratio; for other dof it also accounts for the dimension. See
-        :func:`scale_length`.
+        Scaling rule for other robots: a length x of the reference arm (the
+        paper's KUKA iiwa, ``REFERENCE_EXTENTS``) becomes the length with the
+        same *pair fraction* in this robot's joint box -- the probability
+        that two uniform points of the box are within L1 distance x
+        (:func:`pair_fraction`, the law of a sum of triangular variables).
+        For m_dist that keeps the chance a sample is rejected, for r the
+        expected degree, as on the reference arm at the same n, whatever
+        the dof and the box shape (boundaries included, which a plain volume
+        or mean-range ratio gets wrong for elongated boxes such as xarm7's
+        4*pi joints: measured degree 6.0 and 10.9 instead of 7.2).
 
-        Measured at n=1000 (seed 0, resolution 0.05; largest-component
-        fraction, degree min/mean/max, edges):
+        Degree floor: the paper's own r gives its arm only ~7 neighbours per
+        vertex at n=1000, so r is raised where needed to an expected degree
+        of ``MIN_EXPECTED_DEGREE`` (binding for n below ~1500).
 
-        - panda (m 2.95, r 4.91): 1.000, degree 1/17.2/51, 8583 edges
-        - ur5_limited (m 3.25, r 5.08): 1.000, degree 5/25.7/58, 12868 edges
-        - xarm7 (m 4.67, r 7.78): 1.000, degree 3/21.0/58, 10516 edges
+        Measured (n=1000, seed 0, resolution 0.05):
+
+        ============  ======  =====  ======  ========  ==========  =======
+        robot         m_dist  r      edges   degree    components  largest
+        ============  ======  =====  ======  ========  ==========  =======
+        panda         2.707   4.707  4710    0/9.4/29  3           0.998
+        ur5_limited   2.647   4.947  4956    0/9.9/26  13          0.985
+        xarm7         4.730   8.362  4829    0/9.7/29  2           0.999
+        iiwa14        3.000   5.201  4615    0/9.2/27  4           0.997
+        ============  ======  =====  ======  ========  ==========  =======
+
+        (degree min/mean/max; largest: fraction of the vertices in the
+        largest connected component.)
         """
         base_m, base_r = paper_defaults(n)
         lo, up = robot.lower, robot.upper
-        radius = max(scale_length(base_r, lo, up), radius_for_degree(lo, up, n, MIN_EXPECTED_DEGREE))
+        radius = max(scale_length(base_r, lo, up),
+                     radius_for_degree(lo, up, n, MIN_EXPECTED_DEGREE))
         p = cls(n=n, m_dist=scale_length(base_m, lo, up), radius=radius)
         return replace(p, **overrides) if overrides else p
 

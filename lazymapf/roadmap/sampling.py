@@ -21,7 +21,8 @@ _BUFFER_MAX = 256
 _BLOCK = 1024
 
 
-def self_collision_evaluator(robot: Robot, resolution: float = 0.05, cache: bool = False) -> Evaluator:
+def self_collision_evaluator(robot: Robot, resolution: float = 0.05,
+                             cache: bool = False) -> Evaluator:
     """An evaluator whose arm 0 is the robot alone: it answers self-collision only."""
     return Evaluator(World([(robot, se3([0.0, 0.0, 0.0]))], []), resolution=resolution, cache=cache)
 
@@ -77,7 +78,9 @@ def sparse_sampling(robot: Robot, n: int, m_dist: float, max_count: int = 2000, 
     if n < 0 or max_count < 1:
         raise ValueError(f"need n >= 0 and max_count >= 1, got n={n}, max_count={max_count}")
     dof = robot.dof
-    init = np.zeros((0, dof)) if initial is None else np.asarray(initial, dtype=np.float64).reshape(-1, dof)
+    init = np.zeros((0, dof)) if initial is None else np.asarray(initial, dtype=np.float64)
+    if init.ndim != 2 or init.shape[1] != dof:
+        raise ValueError(f"initial vertices must have shape (k, {dof}), got {init.shape}")
     ev = self_collision_evaluator(robot)
     rng = np.random.default_rng(seed)
     near = _MinDist(init, dof)

@@ -43,7 +43,8 @@ def save_roadmap(roadmap: Roadmap, path: str | os.PathLike) -> Path:
     """Write ``roadmap`` to ``path`` atomically (readers never see a partial file)."""
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    arrays = {name: np.ascontiguousarray(getattr(roadmap, name), dtype=dt) for name, dt in _ARRAYS.items()}
+    arrays = {name: np.ascontiguousarray(getattr(roadmap, name), dtype=dt)
+              for name, dt in _ARRAYS.items()}
     header = {"format": FORMAT, "format_version": FORMAT_VERSION, "meta": roadmap.meta,
               "checksum": _checksum(arrays, roadmap.meta)}
     fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
@@ -71,8 +72,10 @@ def _read(path: Path) -> tuple[dict, dict[str, np.ndarray]]:
             arrays = {name: z[name] for name in _ARRAYS}
     except RoadmapFileError:
         raise
-    except (zipfile.BadZipFile, EOFError, OSError, ValueError, KeyError, json.JSONDecodeError) as exc:
-        raise RoadmapFileError(path, f"unreadable or corrupted ({type(exc).__name__}: {exc})") from None
+    except (zipfile.BadZipFile, EOFError, OSError, ValueError, KeyError) as exc:
+        # JSONDecodeError is a ValueError; all of these mean a damaged file.
+        problem = f"unreadable or corrupted ({type(exc).__name__}: {exc})"
+        raise RoadmapFileError(path, problem) from None
     if not isinstance(header, dict) or header.get("format") != FORMAT:
         raise RoadmapFileError(path, "not a lazymapf roadmap file")
     return header, arrays
@@ -82,7 +85,8 @@ def _check_structure(path: Path, arrays: dict[str, np.ndarray]) -> None:
     v, indptr, indices, lengths = (arrays[k] for k in _ARRAYS)
     for name, dt in _ARRAYS.items():
         if arrays[name].dtype != dt:
-            raise RoadmapFileError(path, f"array {name} has dtype {arrays[name].dtype}, expected {np.dtype(dt)}")
+            raise RoadmapFileError(path, f"array {name} has dtype {arrays[name].dtype}, "
+                                         f"expected {np.dtype(dt)}")
     n = v.shape[0] if v.ndim == 2 else -1
     ok = (v.ndim == 2 and indptr.shape == (n + 1,) and indices.ndim == 1
           and lengths.shape == indices.shape and indptr[0] == 0 and indptr[-1] == len(indices)
@@ -104,7 +108,8 @@ def load_roadmap(path: str | os.PathLike, expect_identity: str | None = None,
     header, arrays = _read(path)
     version = header.get("format_version")
     if version != FORMAT_VERSION:
-        raise RoadmapFileError(path, f"format version {version!r}, this lazymapf reads {FORMAT_VERSION}")
+        raise RoadmapFileError(path, f"format version {version!r}, "
+                                     f"this lazymapf reads {FORMAT_VERSION}")
     meta = header.get("meta")
     if not isinstance(meta, dict) or header.get("checksum") != _checksum(arrays, meta):
         raise RoadmapFileError(path, "checksum mismatch (the file is corrupted)")
@@ -114,7 +119,8 @@ def load_roadmap(path: str | os.PathLike, expect_identity: str | None = None,
             path, f"built for robot {meta.get('robot')!r} with identity "
                   f"{str(meta.get('robot_identity'))[:12]}, expected {expect_identity[:12]}")
     if expect_params is not None:
-        want = expect_params.to_dict() if isinstance(expect_params, RoadmapParams) else dict(expect_params)
+        want = (expect_params.to_dict() if isinstance(expect_params, RoadmapParams)
+                else dict(expect_params))
         got = meta.get("params")
         if got != want:
             raise RoadmapFileError(path, f"built with params {got}, expected {want}")
