@@ -13,6 +13,8 @@ import sys
 import tempfile
 from pathlib import Path
 
+from .roadmap.commands import add_roadmap_commands
+
 EXIT_SOLVED, EXIT_UNSOLVED, EXIT_INPUT = 0, 1, 2
 
 
@@ -60,6 +62,8 @@ def _cmd_plan(args: argparse.Namespace) -> int:
             return _error(f"--time-limit must be positive, got {time_limit}")
         if not resolution > 0:
             return _error(f"--resolution must be positive, got {resolution}")
+        if args.focal_w is not None and not args.focal_w >= 1:
+            return _error(f"--focal-w must be >= 1, got {args.focal_w}")
         check_endpoints(scene, resolution)
         roadmaps = None
         if needs_roadmap(name):
@@ -122,12 +126,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--html", help="write a meshcat animation of the solution here")
     p.add_argument("-q", "--quiet", action="store_true", help="no progress or summary output")
     p.set_defaults(func=_cmd_plan)
-    try:
-        from .roadmap.commands import add_roadmap_commands
-    except ImportError:  # roadmap commands are optional at import time
-        pass
-    else:
-        add_roadmap_commands(sub)
+    add_roadmap_commands(sub)
     return parser
 
 
