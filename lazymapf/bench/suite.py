@@ -67,7 +67,8 @@ class SceneSpec:
             return self.name
         if self.generate == "tabletop":
             return f"tabletop-{self.robot}-b{self.boxes}-s{self.seed}"
-        return f"{self.generate}-{self.arms}x{self.robot}-b{self.boxes}-s{self.seed}"
+        boxes = f"-b{self.boxes}" if self.generate == "workcell" else ""  # a shelf has no boxes
+        return f"{self.generate}-{self.arms}x{self.robot}{boxes}-s{self.seed}"
 
 
 @dataclass

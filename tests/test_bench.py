@@ -1,0 +1,162 @@
+"""The benchmark harness: suite parsing, sweep rows, resume, report, dask executor, CLI errors."""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import shutil
+from concurrent.futures import ThreadPoolExecutor
+from pathlib import Path
+
+import pytest
+
+from lazymapf.bench import SuiteError, load_suite, run_suite, write_report
+from lazymapf.bench.commands import add_bench_commands
+from lazymapf.bench.runner import COLUMNS, KEY_COLUMNS, TIME_COLUMNS
+
+TINY = """
+[suite]
+name = "tiny"
+planners = ["leastar", "astar"]
+n = [200]
+eps = [1.0, 2.0]
+time_limit = 20.0
+
+[[scenes]]
+generate = "tabletop"
+robot = "panda"
+boxes = 4
+queries = 2
+seed = 3
+
+[quick]
+eps = [2.0]
+"""
+EXPECTED_RUNS = 2 * 2 * 2  # planners x queries x eps
+
+
+@pytest.fixture(scope="module")
+def cache_dir(tmp_path_factory):
+    """A private roadmap cache; spawned workers inherit the environment variable."""
+    with pytest.MonkeyPatch.context() as mp:
+        path = tmp_path_factory.mktemp("lzcache")
+        mp.setenv("LAZYMAPF_CACHE", str(path))
+        yield path
+
+
+@pytest.fixture(scope="module")
+def suite_file(tmp_path_factory) -> Path:
+    path = tmp_path_factory.mktemp("suite") / "tiny.toml"
+    path.write_text(TINY)
+    return path
+
+
+def _rows(csv_path: Path) -> list[dict]:
+    with open(csv_path, newline="") as fh:
+        return list(csv.DictReader(fh))
+
+
+def _comparable(rows: list[dict]) -> list[tuple]:
+    return sorted(tuple(r[c] for c in COLUMNS if c not in TIME_COLUMNS) for r in rows)
+
+
+@pytest.fixture(scope="module")
+def local_run(cache_dir, suite_file, tmp_path_factory) -> Path:
+    """The tiny suite swept once on the default local process pool."""
+    out = tmp_path_factory.mktemp("local")
+    run_suite(load_suite(suite_file), out, jobs=2, progress=False)
+    return out
+
+
+def test_quick_overrides(suite_file):
+    assert load_suite(suite_file).eps == [1.0, 2.0]
+    assert load_suite(suite_file, quick=True).eps == [2.0]
+
+
+def test_sweep_writes_one_row_per_run(local_run):
+    rows = _rows(local_run / "results.csv")
+    assert len(rows) == EXPECTED_RUNS
+    assert list(rows[0]) == COLUMNS
+    keys = {tuple(r[c] for c in KEY_COLUMNS) for r in rows}
+    assert len(keys) == EXPECTED_RUNS
+    assert {r["planner"] for r in rows} == {"leastar", "astar"}
+    assert {r["query"] for r in rows} == {"0", "1"}
+    assert {r["eps"] for r in rows} == {"1", "2"}
+    assert all(r["n"] == "200" and r["robots"] == "panda" and r["arms"] == "1" for r in rows)
+    assert all(r["status"] in ("solved", "timeout", "no_solution") for r in rows)
+    # Generated scenes are kept next to the results, deterministic per seed.
+    assert sorted(p.name for p in (local_run / "scenes").iterdir()) == [
+        "tabletop-panda-b4-s3_q00.toml", "tabletop-panda-b4-s3_q01.toml"]
+
+
+def test_resume_redoes_only_missing_runs(local_run, suite_file, tmp_path):
+    out = tmp_path / "resume"
+    shutil.copytree(local_run, out)
+    rows = _rows(out / "results.csv")
+    dropped, kept = rows[3], rows[:3] + rows[4:]
+    with open(out / "results.csv", "w", newline="") as fh:
+        w = csv.DictWriter(fh, fieldnames=COLUMNS)
+        w.writeheader()
+        w.writerows(kept)
+    # Any concurrent.futures executor will do; a thread pool keeps the test fast.
+    with ThreadPoolExecutor(1) as pool:
+        run_suite(load_suite(suite_file), out, executor=pool, progress=False)
+    after = _rows(out / "results.csv")
+    assert len(after) == EXPECTED_RUNS
+    assert after[:-1] == kept  # finished rows untouched, not rerun
+    assert _comparable([after[-1]]) == _comparable([dropped])
+
+
+def test_report_writes_tables_and_plots(local_run, tmp_path):
+    written = write_report(local_run / "results.csv", tmp_path, title="tiny")
+    md = (tmp_path / "tables.md").read_text()
+    assert "| leastar | 1 |" in md and "| astar | 2 |" in md
+    assert "LEA*/A* edge evaluations" in md
+    pngs = [p for p in written if p.suffix == ".png"]
+    assert pngs and all(p.stat().st_size > 1000 for p in pngs)
+
+
+def test_dask_executor_gives_the_same_rows(local_run, suite_file, tmp_path):
+    distributed = pytest.importorskip("distributed", reason="dask.distributed is not installed "
+                                                            "(pip install 'lazymapf[bench]')")
+    # In-process worker, but a real TCP scheduler on loopback, as a remote one would be.
+    with distributed.LocalCluster(n_workers=1, threads_per_worker=1, processes=False,
+                                  protocol="tcp", host="127.0.0.1",
+                                  dashboard_address=None) as cluster, \
+            distributed.Client(cluster) as client:
+        run_suite(load_suite(suite_file), tmp_path, executor=client.get_executor(),
+                  progress=False)
+    assert _comparable(_rows(tmp_path / "results.csv")) == \
+        _comparable(_rows(local_run / "results.csv"))
+
+
+def _bench(argv: list[str]) -> int:
+    parser = argparse.ArgumentParser(prog="lazymapf")
+    add_bench_commands(parser.add_subparsers(dest="command", required=True))
+    args = parser.parse_args(["bench", *argv])
+    return args.func(args)
+
+
+@pytest.mark.parametrize("text, needle", [
+    ("[suite]\nname = 'x'\nplanners = ['nope']\n[[scenes]]\nglob = '*.toml'\n", "unknown planner"),
+    ("[suite]\nname = 'x'\nplanners = ['astar']\neps = [0.5]\n[[scenes]]\nglob = '*.toml'\n",
+     ".eps"),
+    ("[suite]\nname = 'x'\nplanners = ['astar']\n[[scenes]]\ngenerate = 'moon'\n",
+     "unknown generator"),
+    ("[suite]\nname = 'x'\nplanners = ['astar']\n", "[[scenes]]"),
+    ("[suite\n", "not valid TOML"),
+])
+def test_bad_suite_exits_2_with_one_line(tmp_path, capsys, text, needle):
+    path = tmp_path / "bad.toml"
+    path.write_text(text)
+    assert _bench([str(path), "--out", str(tmp_path / "out")]) == 2
+    err = capsys.readouterr().err
+    assert len(err.strip().splitlines()) == 1 and needle in err and "Traceback" not in err
+    assert not (tmp_path / "out").exists()
+
+
+def test_glob_matching_nothing_is_a_suite_error(tmp_path):
+    path = tmp_path / "s.toml"
+    path.write_text("[suite]\nname = 'x'\nplanners = ['astar']\n[[scenes]]\nglob = 'none/*.toml'\n")
+    with pytest.raises(SuiteError, match="no file matches"):
+        run_suite(load_suite(path), tmp_path / "out", progress=False)
