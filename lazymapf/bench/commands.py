@@ -14,7 +14,8 @@ def add_bench_commands(subparsers: argparse._SubParsersAction) -> argparse.Argum
     p.add_argument("--quick", action="store_true", help="apply the suite's [quick] overrides")
     p.add_argument("--out", metavar="DIR",
                    help="output directory (default bench-<suite name>[-quick])")
-    p.add_argument("--jobs", type=int, metavar="K", help="local worker processes (default: all cores)")
+    p.add_argument("--jobs", type=int, metavar="K",
+                   help="local worker processes (default: all cores)")
     p.add_argument("--scheduler", metavar="ADDRESS",
                    help="run on a dask.distributed scheduler (workers must share the roadmap "
                         "cache and DIR)")
@@ -61,7 +62,8 @@ def _cmd_bench(args: argparse.Namespace) -> int:
             csv_path = out / "results.csv"
             if not csv_path.exists():
                 return _error(f"{csv_path}: no results to report")
-        written = write_report(csv_path, out, title=f"{suite.name}{' (quick)' if args.quick else ''}")
+        title = f"{suite.name}{' (quick)' if args.quick else ''}"
+        written = write_report(csv_path, out, title=title)
     except SuiteError as exc:
         return _error(str(exc))
     finally:

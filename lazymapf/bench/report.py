@@ -128,10 +128,10 @@ def ratios(table: Table) -> list[tuple[str, str, dict[int, float]]]:
 
 def markdown(tables: list[Table], title: str = "Benchmark results") -> str:
     """The tables and ratios as one markdown document."""
-    lines = [f"# {title}", "",
-             "Time, edge evaluations and path length: means over the problems solved by every "
-             "row of the table at that N (count in the header); success rate: over all runs. "
-             "Rows without eps have no roadmap: the same runs in every N column.", ""]
+    note = ("Time, edge evaluations and path length: means over the problems solved by every "
+            "row of the table at that N (count below each table); success rate: over all runs. "
+            "Rows without eps have no roadmap: the same runs in every N column.")
+    lines = [f"# {title}", "", note, ""]
     for t in tables:
         lines += [f"## {t.title} ({t.problems} problems)", ""]
         ncol = [f"N={n}" if n else "-" for n in t.ns]

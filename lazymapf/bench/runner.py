@@ -16,7 +16,6 @@ has a row, so an interrupted sweep resumes where it stopped.
 from __future__ import annotations
 
 import csv
-import logging
 import math
 import multiprocessing
 import os
@@ -35,12 +34,17 @@ from ..planners import make_planner, needs_roadmap
 from ..problem import PlannerSettings
 from ..roadmap import RoadmapParams, cache_path, get_roadmap
 from ..scene import Scene, SceneError, load_scene, parse_scene
-from ..scenegen import (_arm_yaw, sample_queries, shelf_obstacles, tabletop_obstacles,
-                        workcell_bases, workcell_obstacles, write_scenes)
+from ..scenegen import (
+    _arm_yaw,
+    sample_queries,
+    shelf_obstacles,
+    tabletop_obstacles,
+    workcell_bases,
+    workcell_obstacles,
+    write_scenes,
+)
 from ..search import SEARCHES
 from .suite import SceneSpec, Suite, SuiteError
-
-log = logging.getLogger(__name__)
 
 COLUMNS = ["planner", "robots", "arms", "scene", "query", "n", "eps", "seed", "status", "time_s",
            "cost", "edge_evaluations", "cache_hits", "vertex_expansions", "ct_nodes", "pair_checks"]
@@ -158,9 +162,9 @@ def expand_runs(suite: Suite, cases: list[Case]) -> list[Run]:
         for c in cases:
             if planner in SEARCHES and c.arms > 1:
                 continue
-            common = dict(planner=planner, scene=c.scene, query=c.query, robots=c.robots,
-                          arms=c.arms, time_limit=suite.time_limit, resolution=suite.resolution,
-                          path=str(c.path))
+            common = {"planner": planner, "scene": c.scene, "query": c.query,
+                      "robots": c.robots, "arms": c.arms, "time_limit": suite.time_limit,
+                      "resolution": suite.resolution, "path": str(c.path)}
             if needs_roadmap(planner):
                 runs += [Run(n=n, eps=e, seed=suite.seeds[0], **common)
                          for n in suite.n for e in suite.eps]
@@ -210,7 +214,7 @@ def execute(run: Run) -> dict:
         settings = PlannerSettings(eps=run.eps, time_limit=run.time_limit, seed=run.seed)
         plan = planner.plan(scene.problem, Evaluator(scene.world, resolution=run.resolution),
                             settings)
-    except Exception as exc:  # one broken run must not end a sweep of thousands
+    except Exception as exc:  # noqa: BLE001 -- one broken run must not end a sweep of thousands
         return {**row, "status": ERROR, "message": f"{type(exc).__name__}: {exc}"}
     s = plan.stats
     return {**row, "status": str(plan.status), "time_s": f"{plan.time_s:.6f}",

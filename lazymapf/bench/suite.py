@@ -180,7 +180,8 @@ def parse_suite(data: dict, base_dir: Path, quick: bool = False) -> Suite:
     if not isinstance(eps, list) or not eps or not all(
             isinstance(e, (int, float)) and not isinstance(e, bool) and math.isfinite(e) and e >= 1
             for e in eps):
-        raise SuiteError(f"{where} .eps: expected a non-empty list of finite numbers >= 1, got {eps!r}")
+        raise SuiteError(f"{where} .eps: expected a non-empty list of finite numbers >= 1, "
+                         f"got {eps!r}")
     if not isinstance(scenes_raw, list) or not scenes_raw:
         raise SuiteError("[[scenes]]: a suite needs at least one [[scenes]] entry")
     return Suite(name=name, planners=list(dict.fromkeys(planners)),
