@@ -13,6 +13,7 @@ import sys
 import tempfile
 from pathlib import Path
 
+from .bench.commands import add_bench_commands
 from .roadmap.commands import add_roadmap_commands
 
 EXIT_SOLVED, EXIT_UNSOLVED, EXIT_INPUT = 0, 1, 2
@@ -127,6 +128,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("-q", "--quiet", action="store_true", help="no progress or summary output")
     p.set_defaults(func=_cmd_plan)
     add_roadmap_commands(sub)
+    add_bench_commands(sub)
     return parser
 
 
