@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import time
 from collections import Counter
+from heapq import heappop, heappush
 
 import numpy as np
 import pytest
@@ -11,6 +12,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from scipy.sparse import csr_matrix
 from scipy.sparse.csgraph import dijkstra
+from scipy.spatial import cKDTree
 
 from lazymapf.result import Status
 from lazymapf.roadmap.graph import QueryGraph, Roadmap
@@ -94,7 +96,8 @@ def path_cost(graph: QueryGraph, vertices: list[int]) -> float:
 
 
 def check_path(toy: Toy, res, constraints=frozenset()) -> None:
-    """The path runs start -> goal over valid edges or waits, honours constraints."""
+    """The path runs start -> goal over valid edges or waits, honours constraints
+    (including the goal waits after arrival, which last forever)."""
     gr = toy.graph
     vs = res.vertices
     assert vs[0] == gr.start and vs[-1] == gr.goal
@@ -103,7 +106,42 @@ def check_path(toy: Toy, res, constraints=frozenset()) -> None:
         assert (u, v, t) not in constraints
         if u != v:
             assert toy.validity[(min(u, v), max(u, v))]
+    arrival = len(vs) - 1
+    assert not any(u == v == gr.goal and t >= arrival for u, v, t in constraints)
     assert res.cost == pytest.approx(path_cost(gr, vs))
+
+
+def spacetime_reference(toy: Toy, constraints) -> float:
+    """Optimal constrained cost by brute force: Dijkstra over explicit (v, t) states.
+
+    Past the latest constraint time T nothing is constrained, and from there a
+    shortest path needs fewer than n more steps, so times up to T + 1 + n suffice.
+    """
+    gr = toy.graph
+    n = gr.num_vertices
+    cons = set(constraints)
+    latest = max((t for _, _, t in cons), default=-1)
+    cap = latest + 1 + n
+    goal_from = max((t for u, v, t in cons if u == v == gr.goal), default=-1) + 1
+    dist = {(gr.start, 0): 0.0}
+    heap = [(0.0, gr.start, 0)]
+    while heap:
+        d, v, t = heappop(heap)
+        if d > dist[(v, t)]:
+            continue
+        if v == gr.goal and t >= goal_from:
+            return d
+        if t == cap:
+            continue
+        ids, lens = gr.neighbors(v)
+        moves = [(v, 0.0)] + [(x, w) for x, w in zip(ids.tolist(), lens.tolist())
+                              if toy.validity[(min(v, x), max(v, x))]]
+        for x, w in moves:
+            if (v, x, t) in cons or d + w >= dist.get((x, t + 1), float("inf")):
+                continue
+            dist[(x, t + 1)] = d + w
+            heappush(heap, (d + w, x, t + 1))
+    return float("inf")
 
 
 seeds = st.integers(0, 2**31 - 1)
@@ -290,6 +328,98 @@ def test_spacetime_astar_and_leastar_agree_under_constraints(seed, dim, k):
         check_path(toy, e, cons)
         assert e.cost == pytest.approx(a.cost)
         assert a.cost >= plain.cost - 1e-9
+
+
+def random_constraints(toy: Toy, seed: int, k: int, trap: bool) -> frozenset:
+    """Constraints like CBS adds: on the optimal path's moves and waits, at the
+    times it takes them or at other times in 0..15, plus a few random ones.
+
+    A "blockade" forbids every move out of a path vertex during a time window
+    and waiting through its end: an arm arriving there during the window is
+    stuck, so arriving later at equal cost is *not* always as good.
+    ``trap`` pins the arm at the start at t = 0 (no wait, no move): no solution."""
+    gr = toy.graph
+    rng = np.random.default_rng(seed)
+    plain = astar(gr, toy.valid)
+    vs = plain.vertices if plain.solved else [gr.start]
+    cons = set()
+    for _ in range(k):
+        r = rng.random()
+        i = int(rng.integers(0, len(vs)))
+        t = i if rng.random() < 0.5 else int(rng.integers(0, 16))
+        if r < 0.1:
+            u, t1 = vs[i], t + int(rng.integers(0, 4))
+            cons |= {(u, x, tb) for x in gr.neighbors(u)[0].tolist() for tb in range(t, t1 + 1)}
+            cons.add((u, u, t1))
+        elif r < 0.45 and i + 1 < len(vs):
+            cons.add((vs[i], vs[i + 1], t))
+        elif r < 0.8:
+            u = gr.goal if rng.random() < 0.3 else vs[i]
+            cons.add((u, u, t))
+        else:
+            u = int(rng.integers(0, gr.num_vertices))
+            nb = gr.neighbors(u)[0].tolist() + [u]
+            cons.add((u, int(rng.choice(nb)), int(rng.integers(0, 16))))
+    if trap:
+        s = gr.start
+        cons |= {(s, x, 0) for x in gr.neighbors(s)[0].tolist()} | {(s, s, 0)}
+    return frozenset(cons)
+
+
+@settings(max_examples=150, deadline=None)
+@given(seed=seeds, dim=st.sampled_from([3, 7]), exact=st.booleans(), k=st.integers(0, 14),
+       trap=st.sampled_from([False] * 9 + [True]), p_invalid=st.sampled_from([0.0, 0.2, 0.4]))
+def test_spacetime_matches_brute_force(seed, dim, exact, k, trap, p_invalid):
+    """Safe-interval A* and LEA* against Dijkstra on the explicit (v, t) graph:
+    same optimal cost at eps = 1, within eps of it at eps = 1.5, same no-solution."""
+    toy = Toy(seed, n=25, dim=dim, exact=exact, p_invalid=p_invalid)
+    cons = random_constraints(toy, seed, k, trap)
+    best = spacetime_reference(toy, cons)
+    for search in (astar, leastar):
+        for eps in (1.0, 1.5):
+            toy.reset()
+            res = search(toy.graph, toy.valid, eps=eps, constraints=cons)
+            if not np.isfinite(best):
+                assert res.status is Status.NO_SOLUTION, (search.__name__, eps)
+                continue
+            assert res.status is Status.SOLVED, (search.__name__, eps)
+            check_path(toy, res, cons)
+            if eps == 1.0:
+                assert res.cost == pytest.approx(best)
+            assert best - 1e-9 <= res.cost <= eps * best + 1e-9
+            assert max(Counter(frozenset(c) for c in toy.calls).values(), default=0) == 1
+
+
+def roadmap_graph(seed: int, n: int, dim: int, degree: int = 12) -> QueryGraph:
+    """A random n-vertex roadmap (radius graph, about ``degree`` neighbours each)
+    with start and goal near opposite corners."""
+    rng = np.random.default_rng(seed)
+    pts = rng.random((n, dim))
+    tree = cKDTree(pts)
+    radius = float(np.median(tree.query(pts[:200], k=degree + 1, p=1)[0][:, -1]))
+    edges = np.array(sorted(tree.query_pairs(radius, p=1)), dtype=np.int64)
+    return QueryGraph(Roadmap.from_edges(pts, edges, {"radius": radius}),
+                      [np.full(dim, 0.1), np.full(dim, 0.9)])
+
+
+@pytest.mark.parametrize("search", [astar, leastar])
+def test_goal_wait_constraint_costs_few_expansions(search):
+    """A late goal-wait constraint must not copy the search once per time step
+    (free waits made the time-expanded search ~25x the plain one)."""
+    gr = roadmap_graph(0, 2000, 7)
+    rng = np.random.default_rng(0)
+    validity: dict[tuple[int, int], bool] = {}
+
+    def valid(u: int, v: int) -> bool:
+        return validity.setdefault((min(u, v), max(u, v)), bool(rng.random() >= 0.1))
+
+    plain = search(gr, valid)
+    assert plain.solved
+    for cons in ({(gr.goal, gr.goal, 30)},
+                 {(u, v, t) for t, (u, v) in enumerate(zip(plain.vertices, plain.vertices[1:]))}):
+        res = search(gr, valid, constraints=frozenset(cons))
+        assert res.solved and res.cost >= plain.cost - 1e-9
+        assert res.stats.vertex_expansions <= 3 * plain.stats.vertex_expansions
 
 
 def test_start_is_goal():

@@ -14,7 +14,8 @@ from .astar import astar
 from .lazysp import lazysp
 from .leastar import leastar
 from .protocol import EdgeValid, SearchGraph
-from .spacetime import Constraint, Constraints, SpaceTime, spacetime_astar, spacetime_leastar
+from .spacetime import (Constraint, Constraints, Labels, SpaceTime, spacetime_astar,
+                        spacetime_leastar)
 
 SEARCHES: dict[str, Callable[..., SearchResult]] = {
     "astar": astar,
@@ -23,6 +24,6 @@ SEARCHES: dict[str, Callable[..., SearchResult]] = {
 }
 
 __all__ = [
-    "SEARCHES", "Constraint", "Constraints", "EdgeValid", "SearchGraph", "SpaceTime",
+    "SEARCHES", "Constraint", "Constraints", "EdgeValid", "Labels", "SearchGraph", "SpaceTime",
     "astar", "lazysp", "leastar", "spacetime_astar", "spacetime_leastar",
 ]

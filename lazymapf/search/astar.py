@@ -6,8 +6,8 @@ import time
 from heapq import heappop, heappush
 
 from ..result import SearchResult, Stats, Status
-from .protocol import Deadline, EdgeMemo, EdgeValid, SearchGraph, tree_result
-from .spacetime import Constraints, SpaceTime
+from .protocol import Deadline, EdgeMemo, EdgeValid, SearchGraph
+from .spacetime import NEVER, OPEN, Constraints, Labels, SpaceTime
 
 
 def astar(graph: SearchGraph, valid: EdgeValid, eps: float = 1.0,
@@ -17,60 +17,60 @@ def astar(graph: SearchGraph, valid: EdgeValid, eps: float = 1.0,
 
     Expanding a vertex evaluates every outgoing edge to a not-closed
     neighbour, as A* does when it generates successors. With ``constraints``
-    it searches the (vertex, time) space of :mod:`.spacetime`.
+    it searches space-time labels (see :mod:`.spacetime`).
     """
     t0 = time.perf_counter()
     stats = Stats()
-    status, goal_state, g, parent = astar_core(graph, EdgeMemo(valid), eps, constraints,
-                                               deadline, stats)
-    return tree_result(graph, status, stats, t0, goal_state, g, parent)
+    status, goal, labels = astar_core(graph, EdgeMemo(valid), eps, constraints, deadline, stats)
+    return labels.result(graph, status, stats, t0, goal)
 
 
 def astar_core(graph: SearchGraph, valid: EdgeValid, eps: float,
                constraints: Constraints | None, deadline: float | None, stats: Stats
-               ) -> tuple[Status, int, dict[int, float], dict[int, int]]:
-    """The A* loop; returns (status, goal state, g, parent) over space-time states.
+               ) -> tuple[Status, int, Labels]:
+    """The A* loop; returns (status, goal label id, labels).
 
     ``valid`` is called as given (no memo here): LazySP reuses this loop with
     a free "not known to be invalid" predicate.
     """
     start, goal = graph.start, graph.goal
     st = SpaceTime(graph.num_vertices, goal, constraints)
+    labels = Labels(st, start)
+    n = st.n
     h = graph.heuristic(goal, eps).tolist()
     clock = Deadline(deadline)
-    g: dict[int, float] = {start: 0.0}
-    parent: dict[int, int] = {start: -1}
-    closed: set[int] = set()
+    rec, status_of, closed_from = labels.rec, labels.status, labels.closed_from
     # Ties on f go to the larger g (deeper, closer to the goal), then the
-    # smaller state id; LEA* orders its edges consistently (Proposition 3).
-    heap = [(h[start], -0.0, start)]
+    # smaller state key; LEA* orders its edges consistently (Proposition 3).
+    heap = [(h[start], -0.0, labels.key(0), 0)]
     pushes = pops = expansions = 0
     status, found = Status.NO_SOLUTION, -1
     while heap:
         if clock.expired():
             status = Status.TIMEOUT
             break
-        _, neg_g, s = heappop(heap)
+        lid = heappop(heap)[3]
         pops += 1
-        if s in closed or -neg_g > g[s]:
-            continue  # stale entry
-        if st.accepts(s):
-            status, found = Status.SOLVED, s
+        if status_of[lid] != OPEN:
+            continue  # expanded already, or dominated since it was queued
+        if labels.accepts(lid):
+            status, found = Status.SOLVED, lid
             break
-        closed.add(s)
+        labels.close(lid)
         expansions += 1
-        gs = g[s]
-        ids, lens = graph.neighbors(s % st.n)
-        v, _, succ = st.successors(s, ids.tolist(), lens.tolist())
-        for x, s1, w in succ:
-            if s1 in closed or (x != v and not valid(v, x)):
+        v, a, gs = rec[lid][:3]
+        ids, lens = graph.neighbors(v)
+        for x, w, depart, a1, iv in st.successors(v, a, ids.tolist(), lens.tolist()):
+            # The closed test is Labels.closed inlined: this is the innermost
+            # loop. ``valid`` is memoised, so one call per move costs one check
+            # per neighbour.
+            if closed_from.get(iv, NEVER) <= a1 or not valid(v, x):
                 continue
             gn = gs + w
-            if gn < g.get(s1, float("inf")):
-                g[s1] = gn
-                parent[s1] = s
-                heappush(heap, (gn + h[x], -gn, s1))
+            nid = labels.add(iv, x, a1, gn, lid, depart)
+            if nid >= 0:
+                heappush(heap, (gn + h[x], -gn, a1 * n + x, nid))
                 pushes += 1
     stats.vertex_expansions += expansions
     stats.queue_operations += pushes + pops
-    return status, found, g, parent
+    return status, found, labels

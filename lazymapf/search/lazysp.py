@@ -6,7 +6,8 @@ import time
 
 from ..result import SearchResult, Stats, Status
 from .astar import astar_core
-from .protocol import Deadline, EdgeValid, SearchGraph, trace_back, tree_result
+from .protocol import Deadline, EdgeValid, SearchGraph
+from .spacetime import Labels, SpaceTime
 
 
 def lazysp(graph: SearchGraph, valid: EdgeValid, eps: float = 1.0,
@@ -21,18 +22,19 @@ def lazysp(graph: SearchGraph, valid: EdgeValid, eps: float = 1.0,
     stats = Stats()
     clock = Deadline(deadline)
     known: dict[tuple[int, int], bool] = {}  # unordered pair -> validity
+    # Only for reporting a failed run: no labels to read a path from.
+    empty = Labels(SpaceTime(graph.num_vertices, graph.goal), graph.start)
 
     def not_known_invalid(u: int, v: int) -> bool:
         return known.get((u, v) if u < v else (v, u), True)
 
     while True:
         if clock.expired():
-            return tree_result(graph, Status.TIMEOUT, stats, t0, -1, {}, {})
-        status, goal_state, g, parent = astar_core(graph, not_known_invalid, eps, None,
-                                                   deadline, stats)
+            return empty.result(graph, Status.TIMEOUT, stats, t0, -1)
+        status, goal, labels = astar_core(graph, not_known_invalid, eps, None, deadline, stats)
         if status is not Status.SOLVED:
-            return tree_result(graph, status, stats, t0, -1, {}, {})
-        path = trace_back(parent, goal_state)  # plain search: states are vertices
+            return labels.result(graph, status, stats, t0, -1)
+        path = labels.path(goal)  # plain search: one vertex per step, no waits
         all_valid = True
         for u, v in zip(path, path[1:]):
             key = (u, v) if u < v else (v, u)
@@ -43,4 +45,4 @@ def lazysp(graph: SearchGraph, valid: EdgeValid, eps: float = 1.0,
                 all_valid = False
                 break
         if all_valid:
-            return tree_result(graph, Status.SOLVED, stats, t0, goal_state, g, parent)
+            return labels.result(graph, Status.SOLVED, stats, t0, goal)

@@ -14,8 +14,6 @@ from typing import Protocol
 
 import numpy as np
 
-from ..result import SearchResult, Stats, Status
-
 EdgeValid = Callable[[int, int], bool]
 """``valid(u, v)``: is the straight motion from vertex u to vertex v valid?"""
 
@@ -84,31 +82,3 @@ class Deadline:
         n = self._n
         self._n = n + 1
         return (n & 63) == 0 and time.perf_counter() > self._at
-
-
-def trace_back(parent: dict[int, int], state: int) -> list[int]:
-    """States from the root to ``state`` along ``parent`` (the root maps to -1)."""
-    out = []
-    while state != -1:
-        out.append(state)
-        state = parent[state]
-    out.reverse()
-    return out
-
-
-def tree_result(graph: SearchGraph, status: Status, stats: Stats, t0: float, goal_state: int,
-                g: dict[int, float], parent: dict[int, int]) -> SearchResult:
-    """Build a SearchResult from a search tree over space-time states.
-
-    States are ``t * n + v`` (see :mod:`.spacetime`); the path is read back
-    through ``parent`` from ``goal_state``, one vertex per time step. Stamps
-    ``stats.time_s`` with the time since ``t0`` (a perf_counter value).
-    """
-    stats.time_s += time.perf_counter() - t0
-    if status is not Status.SOLVED:
-        return SearchResult(status=status, stats=stats)
-    n = graph.num_vertices
-    vertices = [s % n for s in trace_back(parent, goal_state)]
-    configs = np.stack([np.asarray(graph.config(v), dtype=np.float64) for v in vertices])
-    return SearchResult(status=status, vertices=vertices, configs=configs,
-                        cost=float(g[goal_state]), stats=stats)

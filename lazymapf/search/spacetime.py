@@ -1,79 +1,263 @@
-"""The (vertex, time) state space that A* and LEA* search, with CBS constraints.
-
-A state is encoded as one int ``t * n + v`` (n = number of graph vertices).
-Time collapses at the horizon ``H = T + 1`` where T is the latest constraint
-time: past T no constraint can bite, so (v, t > T) is the same state as (v, H)
-and waiting there is pointless. Without constraints H = 0, every state is its
-vertex id and the space-time search *is* the plain search, at the cost of a
-few integer operations per generated successor.
+"""Space-time search with CBS constraints, as safe intervals and label dominance.
 
 Constraints are triples ``(u, v, t)``: the arm may not move from u to v during
-step t (t -> t+1); ``(v, v, t)`` forbids waiting at v during step t. Arriving
-at the goal at time t ends the arm's plan (it waits there forever after), so
-that arrival is accepted only if no goal-wait constraint has time >= t.
+step t (t -> t+1); ``(v, v, t)`` forbids waiting at v during step t (being at
+v at both t and t+1). Waits cost 0 and need no evaluation. Arriving at the
+goal at time a ends the arm's plan (it waits there forever after), so that
+arrival is accepted only if no goal-wait constraint has time >= a.
 
-A* (:mod:`.astar`) and LEA* (:mod:`.leastar`) take ``constraints=`` and run on
-this model; this module holds the model and the space-time entry points.
+Instead of expanding every (vertex, time) state, which with free waits copies
+every state with f < C* once per time step up to the latest constraint, the
+searches keep *labels* (v, a, g): at v, arrived at time a, cost g. The wait
+constraints of v cut time into safe intervals; within one interval the arm
+can wait freely, so a label dominates every label at v in the same interval
+that arrives no earlier at no lower cost. From a label, the arm may wait at v
+until the next wait constraint tw of v and leave at any step in [a, tw] not
+forbidden for that edge; of the arrivals this allows at a neighbour u only the
+earliest one per safe interval of u is worth keeping (the rest are dominated),
+see :meth:`SpaceTime.successors`.
+
+Times collapse at the horizon ``H = T + 1`` (T the latest constraint time): past
+T no constraint can bite, so every arrival >= H is stored as H and the search
+there is the plain one, one label per vertex. Without constraints H = 0, each
+vertex has at most one live label and A* and LEA* behave exactly as the plain
+searches.
+
+A* (:mod:`.astar`) and LEA* (:mod:`.leastar`) share :class:`SpaceTime` (the
+constraint model and successor rule) and :class:`Labels` (label storage,
+dominance and path reconstruction).
 """
 
 from __future__ import annotations
 
+import time
+from bisect import bisect_left
 from collections.abc import Collection
 
-from ..result import SearchResult
+import numpy as np
+
+from ..result import SearchResult, Stats, Status
 from .protocol import EdgeValid, SearchGraph
 
 Constraint = tuple[int, int, int]
 Constraints = Collection[Constraint]
 
+Move = tuple[int, float, int, int, int]
+"""(neighbour, edge length, departure time, arrival time collapsed at the
+horizon, id of the arrival's safe interval at the neighbour)."""
+
+OPEN, CLOSED, DEAD = 0, 1, 2
+"""Label states: DEAD labels were dominated before being expanded (A*) or after
+(LEA*: their queued out-edges are then stale); CLOSED ones were expanded by A*."""
+
+NEVER = 1 << 62  # later than any arrival time
+
 
 class SpaceTime:
-    """State encoding, successor rules and goal test for one constrained query."""
+    """The constraints of one query, indexed for the successor rule and goal test."""
 
-    __slots__ = ("n", "goal", "horizon", "goal_from", "cons")
+    __slots__ = ("n", "goal", "horizon", "goal_from", "waits", "moves")
 
     def __init__(self, num_vertices: int, goal: int, constraints: Constraints | None = None):
-        cons = frozenset(constraints) if constraints else frozenset()
         self.n = num_vertices
         self.goal = goal
-        self.cons = cons
-        self.horizon = max((c[2] for c in cons), default=-1) + 1
+        waits: dict[int, set[int]] = {}
+        moves: dict[tuple[int, int], set[int]] = {}
+        latest = -1
+        for u, v, t in constraints or ():
+            latest = max(latest, t)
+            if u == v:
+                waits.setdefault(u, set()).add(t)
+            else:
+                moves.setdefault((u, v), set()).add(t)
+        self.horizon = latest + 1
+        # Sorted wait-constraint times per vertex: they bound its safe intervals.
+        self.waits = {v: sorted(ts) for v, ts in waits.items()}
+        self.moves = moves
+        gw = self.waits.get(goal)
         # Earliest arrival time at the goal after which the arm may wait forever.
-        self.goal_from = max((t for u, v, t in cons if u == v == goal), default=-1) + 1
+        self.goal_from = gw[-1] + 1 if gw else 0
 
-    def state(self, v: int, t: int) -> int:
-        return min(t, self.horizon) * self.n + v
+    def interval(self, v: int, a: int) -> int:
+        """Id of v's safe interval containing time a.
 
-    def accepts(self, state: int) -> bool:
-        """Is ``state`` an acceptable end of the plan (goal, late enough)?"""
-        return state % self.n == self.goal and state // self.n >= self.goal_from
-
-    def successors(self, state: int, ids: list[int], lens: list[float]
-                   ) -> tuple[int, int, list[tuple[int, int, float]]]:
-        """Allowed moves out of ``state`` as (target vertex, target state, length).
-
-        ``ids``/``lens`` are the vertex's graph neighbours. A wait, if allowed
-        and useful (before the horizon), comes last with target = the vertex
-        itself and length 0. Returns also the state's vertex and time.
+        Two times of v are in the same interval iff no wait constraint of v
+        lies in between, i.e. iff as many wait times precede each of them.
         """
-        n = self.n
-        t, v = divmod(state, n)
+        w = self.waits.get(v)
+        return v if w is None else bisect_left(w, a) * self.n + v
+
+    def successors(self, v: int, a: int, ids: list[int], lens: list[float]) -> list[Move]:
+        """Moves worth trying from a label at ``v`` arrived at ``a``, grouped by
+        neighbour; ``ids``/``lens`` are v's graph neighbours.
+
+        One flat tuple per move keeps the plain search's inner loop as cheap
+        as it was (one tuple per neighbour).
+        """
         H = self.horizon
-        if H == 0:
-            # Plain search: states are vertices, nothing constrained.
-            return v, 0, list(zip(ids, ids, lens))
-        t1 = t + 1 if t < H else H
-        base = t1 * n
-        cons = self.cons
-        out = [(x, base + x, w) for x, w in zip(ids, lens) if (v, x, t) not in cons]
-        if t < H and (v, v, t) not in cons:
-            out.append((v, base + v, 0.0))
-        return v, t, out
+        if a >= H:
+            # Past every constraint: leave at once, exactly as the plain search.
+            if not self.waits:
+                return [(x, w, a, H, x) for x, w in zip(ids, lens)]
+            iv = self.interval
+            return [(x, w, a, H, iv(x, H)) for x, w in zip(ids, lens)]
+        wv = self.waits.get(v)
+        i = bisect_left(wv, a) if wv else 0
+        # Latest time the arm can still leave v (it may not wait through tw).
+        last = wv[i] if wv and i < len(wv) else H
+        out: list[Move] = []
+        for x, w in zip(ids, lens):
+            self._moves_to(out, v, x, w, a, last)
+        return out
+
+    def _moves_to(self, out: list[Move], v: int, x: int, w: float, a: int, last: int) -> None:
+        """Append the moves v -> x leaving in [a, last] whose arrivals are not dominated.
+
+        An arrival at x is dominated by an earlier one (same cost) unless a
+        wait constraint of x lies between them, so keep the earliest allowed
+        departure and, per later wait constraint tc of x, the earliest allowed
+        departure arriving after tc.
+        """
+        H, n = self.horizon, self.n
+        blocked = self.moves.get((v, x), ())
+        t = a
+        while t in blocked:
+            t += 1
+        if t > last:
+            return
+        wx = self.waits.get(x)
+        if not wx:
+            out.append((x, w, t, min(t + 1, H), x))
+            return
+        # Arrival t + 1 lies in x's interval k (k wait times before it).
+        k = bisect_left(wx, t + 1)
+        out.append((x, w, t, min(t + 1, H), k * n + x))
+        for tc in wx[k:]:
+            if tc <= t:
+                continue  # the previous departure already arrives after tc
+            t = tc
+            while t in blocked:
+                t += 1
+            if t > last:
+                break
+            k = bisect_left(wx, t + 1, k)
+            out.append((x, w, t, min(t + 1, H), k * n + x))
+
+
+class Labels:
+    """The labels of one search run, with per-safe-interval Pareto fronts.
+
+    Labels are ids into ``rec`` (vertex, arrival, g, parent, departure,
+    interval id); label 0 is the start at time 0. A label's ``key``
+    (arrival * n + vertex) is the old state id: the searches break ties on it
+    exactly as the plain searches break them on vertex ids.
+    """
+
+    __slots__ = ("st", "n", "rec", "status", "front", "closed_from")
+
+    def __init__(self, st: SpaceTime, start: int):
+        self.st = st
+        self.n = st.n
+        iv = st.interval(start, 0)
+        self.rec: list[tuple[int, int, float, int, int, int]] = [(start, 0, 0.0, -1, 0, iv)]
+        self.status = [OPEN]
+        # Interval id -> (arrival, g, id) of its live labels, none dominating another.
+        self.front: dict[int, list[tuple[int, float, int]]] = {iv: [(0, 0.0, 0)]}
+        # Interval id -> earliest arrival of a label A* expanded there.
+        self.closed_from: dict[int, int] = {}
+
+    def key(self, lid: int) -> int:
+        r = self.rec[lid]
+        return r[1] * self.n + r[0]
+
+    def accepts(self, lid: int) -> bool:
+        """Is label ``lid`` an acceptable end of the plan (goal, late enough)?"""
+        r = self.rec[lid]
+        return r[0] == self.st.goal and r[1] >= self.st.goal_from
+
+    def dominated(self, iv: int, a: int, g: float) -> bool:
+        """Does a live label in interval ``iv`` arrive no later than a at no higher cost?"""
+        fr = self.front.get(iv)
+        if fr:
+            for a0, g0, _ in fr:
+                if a0 <= a and g0 <= g:
+                    return True
+        return False
+
+    def close(self, lid: int) -> None:
+        """Mark ``lid`` expanded by A*."""
+        self.status[lid] = CLOSED
+        _, a, _, _, _, iv = self.rec[lid]
+        if a < self.closed_from.get(iv, NEVER):
+            self.closed_from[iv] = a
+
+    def closed(self, iv: int, a: int) -> bool:
+        """Has A* closed arrival ``a`` in interval ``iv``?
+
+        It has once it expanded a label of that interval that arrived no
+        later: with a consistent heuristic that label is also no more
+        expensive than any label still to come there.
+        """
+        return self.closed_from.get(iv, NEVER) <= a
+
+    def add(self, iv: int, x: int, a: int, g: float, parent: int, depart: int) -> int:
+        """Record the label (x, a, g) in interval ``iv``, reached from ``parent``
+        leaving at ``depart``.
+
+        Returns its id, or -1 if an existing label dominates it. Open labels
+        it dominates become DEAD (their queue entries are then skipped).
+        """
+        lid = len(self.rec)
+        fr = self.front.get(iv)
+        if fr is None:
+            self.front[iv] = [(a, g, lid)]
+        else:
+            keep = []
+            for e in fr:
+                a0, g0, i = e
+                if a0 <= a and g0 <= g:
+                    return -1
+                if a <= a0 and g <= g0:
+                    if self.status[i] == OPEN:
+                        self.status[i] = DEAD
+                else:
+                    keep.append(e)
+            keep.append((a, g, lid))
+            self.front[iv] = keep
+        self.rec.append((x, a, g, parent, depart, iv))
+        self.status.append(OPEN)
+        return lid
+
+    def path(self, lid: int) -> list[int]:
+        """Vertices from the start to label ``lid``, one per time step (waits explicit)."""
+        chain = []
+        while lid != -1:
+            chain.append(self.rec[lid])
+            lid = chain[-1][3]
+        chain.reverse()
+        out = [chain[0][0]]
+        for x, _, _, _, depart, _ in chain[1:]:
+            # Wait until the departure; the arm is at out[-1] at time len(out) - 1.
+            # (Past the horizon departures are stored collapsed: then no wait.)
+            out.extend([out[-1]] * (depart - len(out) + 1))
+            out.append(x)
+        return out
+
+    def result(self, graph: SearchGraph, status: Status, stats: Stats, t0: float,
+               lid: int) -> SearchResult:
+        """SearchResult for label ``lid``; stamps ``stats.time_s`` since ``t0``."""
+        stats.time_s += time.perf_counter() - t0
+        if status is not Status.SOLVED:
+            return SearchResult(status=status, stats=stats)
+        vertices = self.path(lid)
+        configs = np.stack([np.asarray(graph.config(v), dtype=np.float64) for v in vertices])
+        return SearchResult(status=status, vertices=vertices, configs=configs,
+                            cost=float(self.rec[lid][2]), stats=stats)
 
 
 def spacetime_astar(graph: SearchGraph, valid: EdgeValid, constraints: Constraints,
                     eps: float = 1.0, deadline: float | None = None) -> SearchResult:
-    """A* on the (vertex, time) space honouring ``constraints`` (see module doc)."""
+    """A* on the space-time model honouring ``constraints`` (see module doc)."""
     from .astar import astar
 
     return astar(graph, valid, eps=eps, constraints=constraints, deadline=deadline)
@@ -81,7 +265,7 @@ def spacetime_astar(graph: SearchGraph, valid: EdgeValid, constraints: Constrain
 
 def spacetime_leastar(graph: SearchGraph, valid: EdgeValid, constraints: Constraints,
                       eps: float = 1.0, deadline: float | None = None) -> SearchResult:
-    """LEA* on the (vertex, time) space honouring ``constraints`` (see module doc)."""
+    """LEA* on the space-time model honouring ``constraints`` (see module doc)."""
     from .leastar import leastar
 
     return leastar(graph, valid, eps=eps, constraints=constraints, deadline=deadline)
