@@ -1,0 +1,112 @@
+"""
+Three Pandas with CBLS, animated
+================================
+
+The bundled demo scene, ``lazymapf/scenes/three_pandas.toml``: three Franka
+Pandas in a line, 0.75 m apart, on a table among boxes, a sphere and a wall.
+This is what ``make demo`` plans. CBLS (Algorithm 3: conflict-based search
+with space-time LEA* at the low level) plans every arm on the shared Panda
+roadmap and resolves arm-arm conflicts in a constraint tree.
+
+The result is rendered with :func:`lazymapf.render.render_html` into one
+self-contained HTML file (meshcat's viewer inlined, no server, no network),
+embedded below: drag to rotate, scroll to zoom.
+
+If CBLS does not solve the scene within its time limit, the page shows the
+start and the goal configurations side by side instead of an animation; the
+printed output says which happened in this build.
+"""
+
+import os
+import tempfile
+from importlib import resources
+from pathlib import Path
+
+import numpy as np
+
+from lazymapf.evaluator import Evaluator
+from lazymapf.planners import make_planner
+from lazymapf.problem import PlannerSettings
+from lazymapf.render import render_html
+from lazymapf.roadmap import RoadmapParams, get_roadmap
+from lazymapf.scene import load_scene
+
+cache_dir = os.environ.get("LAZYMAPF_CACHE") or tempfile.mkdtemp(prefix="lazymapf-")
+out_dir = Path(tempfile.mkdtemp(prefix="lazymapf-html-"))
+
+# %%
+# Load the scene and its roadmap
+# ------------------------------
+# The scene's ``[roadmap]`` table asks for n = 1000; all three arms are Pandas,
+# so they share one roadmap.
+
+scene = load_scene(resources.files("lazymapf") / "scenes" / "three_pandas.toml")
+print(f"{scene.problem.num_arms} arms: {', '.join(scene.robot_names)}; "
+      f"{len(scene.world.obstacles)} obstacles; [planner] {scene.planner}")
+
+robot = scene.world.arms[0].robot
+roadmap = get_roadmap(robot, RoadmapParams.for_robot(robot, n=scene.roadmap.get("n", 1000)),
+                      cache_dir=cache_dir, progress=False)
+roadmaps = [roadmap] * scene.problem.num_arms
+print(f"roadmap: {roadmap.num_vertices} vertices, {roadmap.num_edges} edges")
+
+# %%
+# Plan with CBLS
+# --------------
+
+settings = PlannerSettings(eps=scene.planner.get("eps", 2.0), time_limit=15.0)
+plan = make_planner("cbls", roadmaps).plan(scene.problem, Evaluator(scene.world), settings)
+s = plan.stats
+print(f"cbls: {plan.status} in {plan.time_s:.2f} s, cost {plan.cost:.3f}, "
+      f"{s.edge_evaluations} edge evaluations ({s.cache_hits} cache hits), "
+      f"{s.ct_nodes} constraint-tree nodes")
+if plan.solved:
+    K = len(plan.paths[0])
+    print(f"{K} time steps; per-arm L1 lengths: "
+          + ", ".join(f"{np.abs(np.diff(p, axis=0)).sum():.2f}" for p in plan.paths))
+
+# %%
+# Render
+# ------
+# A solved plan becomes an animation: waypoint *k* of every arm is its
+# configuration at time step *k*, and the joints move linearly between
+# waypoints. The translucent ghosts are the start and goal configurations.
+
+if plan.solved:
+    files = [render_html(scene.world, plan.paths, out_dir / "three_pandas.html",
+                         title="three Pandas, CBLS")]
+    print(f"wrote {files[0]} ({files[0].stat().st_size / 1e6:.1f} MB)")
+else:
+    print("CBLS did not solve the scene within its limit: rendering the start and "
+          "goal configurations instead of a plan")
+    files = [render_html(scene.world, [q[None, :] for q in qs], out_dir / f"three_pandas_{tag}.html",
+                         show_start_goal=False, title=f"three Pandas, {tag}")
+             for tag, qs in (("start", scene.problem.starts), ("goal", scene.problem.goals))]
+    for f in files:
+        print(f"wrote {f} ({f.stat().st_size / 1e6:.1f} MB)")
+
+# sphinx_gallery_start_ignore
+# Embed the HTML files in the documentation page: copy them into the static
+# tree of the docs build and show them in iframes.
+import shutil  # noqa: E402
+
+
+class _Frames:
+    def __init__(self, paths):
+        self.names = []
+        static = os.environ.get("LAZYMAPF_DOCS_STATIC")
+        for p in paths:
+            if static:
+                shutil.copy(p, Path(static) / p.name)
+            self.names.append(p.name)
+
+    def _repr_html_(self):
+        width = 100 // len(self.names) - 1
+        return "".join(
+            f'<iframe src="../_static/generated/{n}" title="{n}" loading="lazy" '
+            f'style="width:{width}%;height:440px;border:1px solid #ccc;margin-right:0.5%"></iframe>'
+            for n in self.names)
+
+
+_Frames(files)
+# sphinx_gallery_end_ignore
