@@ -17,6 +17,7 @@ from scipy.spatial import cKDTree
 from lazymapf.result import Status
 from lazymapf.roadmap.graph import QueryGraph, Roadmap
 from lazymapf.search import SEARCHES, astar, lazysp, leastar
+from lazymapf.search.spacetime import FOREVER, ConstraintSet
 
 # --------------------------------------------------------------------------- toy graphs
 
@@ -95,6 +96,15 @@ def path_cost(graph: QueryGraph, vertices: list[int]) -> float:
     return float(sum(np.abs(b - a).sum() for a, b in zip(c, c[1:])))
 
 
+def forbidden(constraints, u: int, v: int, t: int) -> bool:
+    """Is the step u -> v at time t ruled out by a point or range constraint?"""
+    for c in constraints:
+        t0, t1 = (c[2], c[2]) if len(c) == 3 else (c[2], c[3])
+        if c[0] == u and c[1] == v and t0 <= t <= t1:
+            return True
+    return False
+
+
 def check_path(toy: Toy, res, constraints=frozenset()) -> None:
     """The path runs start -> goal over valid edges or waits, honours constraints
     (including the goal waits after arrival, which last forever)."""
@@ -103,11 +113,14 @@ def check_path(toy: Toy, res, constraints=frozenset()) -> None:
     assert vs[0] == gr.start and vs[-1] == gr.goal
     assert res.configs.shape == (len(vs), gr.config(0).shape[0])
     for t, (u, v) in enumerate(zip(vs, vs[1:])):
-        assert (u, v, t) not in constraints
+        assert not forbidden(constraints, u, v, t)
         if u != v:
             assert toy.validity[(min(u, v), max(u, v))]
     arrival = len(vs) - 1
-    assert not any(u == v == gr.goal and t >= arrival for u, v, t in constraints)
+    assert not any(c[0] == c[1] == gr.goal and (c[2] >= arrival or (len(c) == 4 and c[3] >= arrival))
+                   for c in constraints)
+    by = getattr(constraints, "arrive_by", None)
+    assert by is None or arrival <= by
     assert res.cost == pytest.approx(path_cost(gr, vs))
 
 
@@ -120,16 +133,21 @@ def spacetime_reference(toy: Toy, constraints) -> float:
     gr = toy.graph
     n = gr.num_vertices
     cons = set(constraints)
-    latest = max((t for _, _, t in cons), default=-1)
+    by = getattr(constraints, "arrive_by", None)
+    latest = max([c[2] for c in cons] + [c[3] for c in cons if len(c) == 4 and c[3] < FOREVER]
+                 + ([by] if by is not None else []), default=-1)
     cap = latest + 1 + n
-    goal_from = max((t for u, v, t in cons if u == v == gr.goal), default=-1) + 1
+    goal_waits = [c for c in cons if c[0] == c[1] == gr.goal]
+    if any(len(c) == 4 and c[3] >= FOREVER for c in goal_waits):
+        return float("inf")
+    goal_from = max((c[-1] for c in goal_waits), default=-1) + 1
     dist = {(gr.start, 0): 0.0}
     heap = [(0.0, gr.start, 0)]
     while heap:
         d, v, t = heappop(heap)
         if d > dist[(v, t)]:
             continue
-        if v == gr.goal and t >= goal_from:
+        if v == gr.goal and t >= goal_from and (by is None or t <= by):
             return d
         if t == cap:
             continue
@@ -137,7 +155,7 @@ def spacetime_reference(toy: Toy, constraints) -> float:
         moves = [(v, 0.0)] + [(x, w) for x, w in zip(ids.tolist(), lens.tolist())
                               if toy.validity[(min(v, x), max(v, x))]]
         for x, w in moves:
-            if (v, x, t) in cons or d + w >= dist.get((x, t + 1), float("inf")):
+            if forbidden(cons, v, x, t) or d + w >= dist.get((x, t + 1), float("inf")):
                 continue
             dist[(x, t + 1)] = d + w
             heappush(heap, (d + w, x, t + 1))
@@ -428,3 +446,37 @@ def test_start_is_goal():
     for name, search in SEARCHES.items():
         res = search(gr, toy.valid)
         assert res.solved and res.vertices == [1] and res.cost == 0.0, name
+
+
+@settings(max_examples=120, deadline=None)
+@given(seed=seeds, dim=st.sampled_from([3, 7]), k=st.integers(1, 6),
+       deadline_slack=st.sampled_from([None, 0, 1, 3, 8]), p_invalid=st.sampled_from([0.0, 0.3]))
+def test_open_ranges_and_arrival_deadline_match_brute_force(seed, dim, k, deadline_slack, p_invalid):
+    """CBS's target-conflict constraints: a move or wait forbidden from t on
+    forever, and an arrival deadline, against the explicit (v, t) reference."""
+    toy = Toy(seed, n=25, dim=dim, p_invalid=p_invalid)
+    rng = np.random.default_rng(seed)
+    gr = toy.graph
+    plain = astar(gr, toy.valid)
+    vs = plain.vertices if plain.solved else [gr.start]
+    items = set(random_constraints(toy, seed, k // 2, False))
+    for _ in range(k):
+        i = int(rng.integers(0, len(vs)))
+        t0 = int(rng.integers(0, 8))
+        u = vs[i]
+        v = vs[i + 1] if i + 1 < len(vs) and rng.random() < 0.7 else u
+        if v == gr.goal == u:
+            continue
+        items.add((u, v, t0, FOREVER))
+    by = None if deadline_slack is None else len(vs) - 1 + deadline_slack
+    cons = ConstraintSet(frozenset(items), by)
+    best = spacetime_reference(toy, cons)
+    for search in (astar, leastar):
+        toy.reset()
+        res = search(gr, toy.valid, eps=1.0, constraints=cons)
+        if not np.isfinite(best):
+            assert res.status is Status.NO_SOLUTION, search.__name__
+            continue
+        assert res.status is Status.SOLVED, search.__name__
+        check_path(toy, res, cons)
+        assert res.cost == pytest.approx(best)

@@ -2,9 +2,13 @@
 
 Constraints are triples ``(u, v, t)``: the arm may not move from u to v during
 step t (t -> t+1); ``(v, v, t)`` forbids waiting at v during step t (being at
-v at both t and t+1). Waits cost 0 and need no evaluation. Arriving at the
-goal at time a ends the arm's plan (it waits there forever after), so that
-arrival is accepted only if no goal-wait constraint has time >= a.
+v at both t and t+1). Ranges ``(u, v, t0, t1)`` forbid the same over steps
+t0..t1, with ``t1 = FOREVER`` for every step from t0 on (CBS uses those for
+conflicts with an arm that has reached its goal). A :class:`ConstraintSet`
+may also carry ``arrive_by``: the arm must be at its goal for good by then.
+Waits cost 0 and need no evaluation. Arriving at the goal at time a ends the
+arm's plan (it waits there forever after), so that arrival is accepted only
+if no goal-wait constraint has time >= a (and a <= arrive_by).
 
 Instead of expanding every (vertex, time) state, which with free waits copies
 every state with f < C* once per time step up to the latest constraint, the
@@ -32,14 +36,16 @@ from __future__ import annotations
 
 import time
 from bisect import bisect_left
-from collections.abc import Collection
+from collections.abc import Collection, Iterator
+from dataclasses import dataclass
 
 import numpy as np
 
 from ..result import SearchResult, Stats, Status
 from .protocol import EdgeValid, SearchGraph
 
-Constraint = tuple[int, int, int]
+Constraint = tuple[int, ...]
+"""(u, v, t) or (u, v, t0, t1): no move u -> v (wait if u == v) during those steps."""
 Constraints = Collection[Constraint]
 
 Move = tuple[int, float, int, int, int]
@@ -51,32 +57,74 @@ OPEN, CLOSED, DEAD = 0, 1, 2
 (LEA*: their queued out-edges are then stale); CLOSED ones were expanded by A*."""
 
 NEVER = 1 << 62  # later than any arrival time
+FOREVER = NEVER  # end of an open constraint range
+
+
+@dataclass(frozen=True)
+class ConstraintSet:
+    """One arm's constraints: forbidden moves and waits, and an arrival deadline."""
+
+    items: frozenset = frozenset()
+    arrive_by: int | None = None
+
+    def __iter__(self) -> Iterator[Constraint]:
+        return iter(self.items)
+
+    def __len__(self) -> int:
+        return len(self.items)
+
+    def __contains__(self, c: object) -> bool:
+        return c in self.items
+
+    def __bool__(self) -> bool:
+        return bool(self.items) or self.arrive_by is not None
+
+    def with_constraint(self, c: Constraint) -> "ConstraintSet":
+        return ConstraintSet(self.items | {c}, self.arrive_by)
+
+    def with_deadline(self, t: int) -> "ConstraintSet":
+        """Also require arrival at the goal, for good, by time ``t``."""
+        by = t if self.arrive_by is None else min(self.arrive_by, t)
+        return ConstraintSet(self.items, by)
 
 
 class SpaceTime:
     """The constraints of one query, indexed for the successor rule and goal test."""
 
-    __slots__ = ("n", "goal", "horizon", "goal_from", "waits", "moves")
+    __slots__ = ("n", "goal", "horizon", "goal_from", "arrive_by", "waits", "moves",
+                 "blocked_forever")
 
     def __init__(self, num_vertices: int, goal: int, constraints: Constraints | None = None):
         self.n = num_vertices
         self.goal = goal
+        ranges = [(c[0], c[1], c[2], c[2]) if len(c) == 3 else tuple(c) for c in constraints or ()]
+        self.arrive_by: int | None = getattr(constraints, "arrive_by", None)
+        # Past the latest finite time (and the start of every open range) the
+        # constraints no longer change with time: that is where time collapses.
+        latest = max((t1 if t1 < FOREVER else t0 for _, _, t0, t1 in ranges), default=-1)
+        if self.arrive_by is not None:
+            latest = max(latest, self.arrive_by)
+        H = self.horizon = latest + 1
         waits: dict[int, set[int]] = {}
         moves: dict[tuple[int, int], set[int]] = {}
-        latest = -1
-        for u, v, t in constraints or ():
-            latest = max(latest, t)
+        forever: set[tuple[int, int]] = set()
+        for u, v, t0, t1 in ranges:
+            # Below the horizon every forbidden step is explicit; an open range
+            # also forbids the step for good beyond it.
+            times = range(t0, min(t1, H - 1) + 1)
             if u == v:
-                waits.setdefault(u, set()).add(t)
+                waits.setdefault(u, set()).update(times)
             else:
-                moves.setdefault((u, v), set()).add(t)
-        self.horizon = latest + 1
+                moves.setdefault((u, v), set()).update(times)
+            if t1 >= FOREVER:
+                forever.add((u, v))
         # Sorted wait-constraint times per vertex: they bound its safe intervals.
         self.waits = {v: sorted(ts) for v, ts in waits.items()}
         self.moves = moves
+        self.blocked_forever = forever
         gw = self.waits.get(goal)
         # Earliest arrival time at the goal after which the arm may wait forever.
-        self.goal_from = gw[-1] + 1 if gw else 0
+        self.goal_from = NEVER if (goal, goal) in forever else (gw[-1] + 1 if gw else 0)
 
     def interval(self, v: int, a: int) -> int:
         """Id of v's safe interval containing time a.
@@ -96,7 +144,12 @@ class SpaceTime:
         """
         H = self.horizon
         if a >= H:
+            if self.arrive_by is not None:
+                return []  # too late to be at the goal by the deadline
             # Past every constraint: leave at once, exactly as the plain search.
+            if self.blocked_forever:
+                pairs = [(x, w) for x, w in zip(ids, lens) if (v, x) not in self.blocked_forever]
+                ids, lens = [x for x, _ in pairs], [w for _, w in pairs]
             if not self.waits:
                 return [(x, w, a, H, x) for x, w in zip(ids, lens)]
             iv = self.interval
@@ -123,8 +176,13 @@ class SpaceTime:
         t = a
         while t in blocked:
             t += 1
-        if t > last:
+        if t > last or (t >= H and (v, x) in self.blocked_forever):
             return
+        if self.arrive_by is not None:
+            # Arrivals after the deadline can never end at the goal in time.
+            last = min(last, self.arrive_by - 1)
+            if t > last:
+                return
         wx = self.waits.get(x)
         if not wx:
             out.append((x, w, t, min(t + 1, H), x))
@@ -138,7 +196,7 @@ class SpaceTime:
             t = tc
             while t in blocked:
                 t += 1
-            if t > last:
+            if t > last or (t >= H and (v, x) in self.blocked_forever):
                 break
             k = bisect_left(wx, t + 1, k)
             out.append((x, w, t, min(t + 1, H), k * n + x))
@@ -173,7 +231,8 @@ class Labels:
     def accepts(self, lid: int) -> bool:
         """Is label ``lid`` an acceptable end of the plan (goal, late enough)?"""
         r = self.rec[lid]
-        return r[0] == self.st.goal and r[1] >= self.st.goal_from
+        st = self.st
+        return r[0] == st.goal and r[1] >= st.goal_from and (st.arrive_by is None or r[1] <= st.arrive_by)
 
     def dominated(self, iv: int, a: int, g: float) -> bool:
         """Does a live label in interval ``iv`` arrive no later than a at no higher cost?"""
