@@ -42,7 +42,8 @@ out_dir = Path(tempfile.mkdtemp(prefix="lazymapf-html-"))
 
 scene = load_scene(resources.files("lazymapf") / "scenes" / "three_pandas.toml")
 print(f"{scene.problem.num_arms} arms: {', '.join(scene.robot_names)}; "
-      f"{len(scene.world.obstacles)} obstacles; [planner] {scene.planner}")
+      f"{len(scene.world.obstacles)} obstacles")
+print(f"[planner] {scene.planner}")
 
 robot = scene.world.arms[0].robot
 roadmap = get_roadmap(robot, RoadmapParams.for_robot(robot, n=scene.roadmap.get("n", 1000)),
@@ -57,8 +58,8 @@ print(f"roadmap: {roadmap.num_vertices} vertices, {roadmap.num_edges} edges")
 settings = PlannerSettings(eps=scene.planner.get("eps", 2.0), time_limit=15.0)
 plan = make_planner("cbls", roadmaps).plan(scene.problem, Evaluator(scene.world), settings)
 s = plan.stats
-print(f"cbls: {plan.status} in {plan.time_s:.2f} s, cost {plan.cost:.3f}, "
-      f"{s.edge_evaluations} edge evaluations ({s.cache_hits} cache hits), "
+print(f"cbls: {plan.status} in {plan.time_s:.2f} s, cost {plan.cost:.3f}")
+print(f"{s.edge_evaluations} edge evaluations ({s.cache_hits} cache hits), "
       f"{s.ct_nodes} constraint-tree nodes")
 if plan.solved:
     K = len(plan.paths[0])
@@ -75,15 +76,15 @@ if plan.solved:
 if plan.solved:
     files = [render_html(scene.world, plan.paths, out_dir / "three_pandas.html",
                          title="three Pandas, CBLS")]
-    print(f"wrote {files[0]} ({files[0].stat().st_size / 1e6:.1f} MB)")
+    print(f"wrote {files[0].name} ({files[0].stat().st_size / 1e6:.1f} MB)")
 else:
-    print("CBLS did not solve the scene within its limit: rendering the start and "
-          "goal configurations instead of a plan")
+    print("CBLS did not solve the scene within its limit:\n"
+          "rendering the start and goal configurations instead of a plan")
     files = [render_html(scene.world, [q[None, :] for q in qs], out_dir / f"three_pandas_{tag}.html",
                          show_start_goal=False, title=f"three Pandas, {tag}")
              for tag, qs in (("start", scene.problem.starts), ("goal", scene.problem.goals))]
     for f in files:
-        print(f"wrote {f} ({f.stat().st_size / 1e6:.1f} MB)")
+        print(f"wrote {f.name} ({f.stat().st_size / 1e6:.1f} MB)")
 
 # sphinx_gallery_start_ignore
 # Embed the HTML files in the documentation page: copy them into the static
@@ -103,8 +104,10 @@ class _Frames:
     def _repr_html_(self):
         width = 100 // len(self.names) - 1
         return "".join(
+            f'<figure style="display:inline-block;width:{width}%;margin:0 0.5% 0 0">'
             f'<iframe src="../_static/generated/{n}" title="{n}" loading="lazy" '
-            f'style="width:{width}%;height:440px;border:1px solid #ccc;margin-right:0.5%"></iframe>'
+            f'style="width:100%;height:440px;border:1px solid #ccc"></iframe>'
+            f'<figcaption style="text-align:center">{n[:-5].replace("_", " ")}</figcaption></figure>'
             for n in self.names)
 
 
