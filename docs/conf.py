@@ -33,6 +33,9 @@ extensions = [
 ]
 source_suffix = {".rst": "restructuredtext"}
 myst_heading_anchors = 3
+# Links in an included Markdown file resolve in these domains only (sphinx-argparse's
+# domain cannot resolve "any" references and would warn).
+myst_ref_domains = ["std", "py"]
 
 exclude_patterns = ["_build", "examples", "Thumbs.db", ".DS_Store", "auto_examples/*.ipynb",
                     "auto_examples/*.py", "auto_examples/*.zip", "auto_examples/*.json",
