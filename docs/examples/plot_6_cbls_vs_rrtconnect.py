@@ -82,7 +82,11 @@ for j, name in enumerate(["cbls", "rrtconnect"]):
         for k in x:
             got = [getattr(p, metric) for q, n, _, p in rows if q == k and n == name and p.solved]
             vals.append(np.mean(got) if got else np.nan)
-            ax.plot([k + (j - 0.5) * width] * len(got), got, "k_", ms=10)
+            if name == "rrtconnect":
+                ax.plot([k + (j - 0.5) * width] * len(got), got, "k_", ms=10)
+            if not got:
+                ax.annotate("none", (k + (j - 0.5) * width, 0.02), xycoords=("data", "axes fraction"),
+                            ha="center", rotation=90, fontsize=8)
         ax.bar(x + (j - 0.5) * width, vals, width, label=name.replace("rrtconnect", "RRT-Connect")
                .replace("cbls", "CBLS"))
 for ax, label in zip(axes, ["planning time (s)", "cost (sum of L1 lengths)"]):
