@@ -81,9 +81,13 @@ def _cmd_plan(args: argparse.Namespace) -> int:
                     by_robot[key] = get_roadmap(arm.robot, params, progress=not args.quiet)
                 roadmaps.append(by_robot[key])
         planner = make_planner(name, roadmaps)
-        options = {}
+        options = {k: cfg[k] for k in ("focal_w", "wait_cost", "simplify") if k in cfg}
         if args.focal_w is not None:
             options["focal_w"] = args.focal_w
+        if args.wait_cost is not None:
+            if not args.wait_cost >= 0:
+                return _error(f"--wait-cost must be >= 0, got {args.wait_cost}")
+            options["wait_cost"] = args.wait_cost
         if args.simplify:
             options["simplify"] = True
         settings = PlannerSettings(eps=eps, time_limit=time_limit, seed=seed,
@@ -122,6 +126,8 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--n", type=int, help="roadmap size (default: the scene's [roadmap] n, else 1000)")
     p.add_argument("--max-ct-nodes", type=int, help="limit on constraint-tree nodes (cbs/cbls)")
     p.add_argument("--focal-w", type=float, help="ECBS-style focal bound for cbs/cbls (>= 1)")
+    p.add_argument("--wait-cost", type=float,
+                   help="cbs/cbls: search cost per step waited (default 1.0; reported cost keeps waits free)")
     p.add_argument("--simplify", action="store_true", help="simplify sampling-planner paths")
     p.add_argument("--json", help="write the result as JSON here")
     p.add_argument("--html", help="write a meshcat animation of the solution here")

@@ -29,7 +29,7 @@ _ARM_KEYS = {"robot", "urdf", "srdf", "base", "base_rpy", "start", "goal"}
 _OBSTACLE_KEYS = {"type", "size", "radius", "length", "path", "scale", "position", "rpy", "name"}
 _ROADMAP_KEYS = {"n", "m_dist", "radius", "max_count", "seed"}
 _PLANNER_KEYS = {"name", "eps", "time_limit", "resolution", "seed", "max_ct_nodes", "certified",
-                 "conflict_selection", "simplify", "step_time"}
+                 "focal_w", "wait_cost", "simplify", "step_time"}
 _TOP_KEYS = {"arms", "obstacles", "roadmap", "planner"}
 
 
@@ -200,9 +200,13 @@ def _load_settings(data: dict) -> tuple[dict, dict]:
     if "name" in planner and planner["name"] not in PLANNER_NAMES:
         raise SceneError(f"[planner] .name: unknown planner {planner['name']!r}; "
                          f"expected one of {', '.join(PLANNER_NAMES)}")
-    for key in ("eps", "time_limit", "resolution", "step_time"):
+    for key in ("eps", "time_limit", "resolution", "step_time", "focal_w"):
         if key in planner:
             _number(planner[key], _where("planner", None, key), positive=True)
+    if "wait_cost" in planner and _number(planner["wait_cost"], "[planner] .wait_cost") < 0:
+        raise SceneError(f"[planner] .wait_cost: must be >= 0, got {planner['wait_cost']}")
+    if "focal_w" in planner and planner["focal_w"] < 1:
+        raise SceneError(f"[planner] .focal_w: must be >= 1, got {planner['focal_w']}")
     if "eps" in planner and planner["eps"] < 1:
         raise SceneError(f"[planner] .eps: must be >= 1, got {planner['eps']}")
     return dict(roadmap), dict(planner)

@@ -124,7 +124,7 @@ def check_path(toy: Toy, res, constraints=frozenset()) -> None:
     assert res.cost == pytest.approx(path_cost(gr, vs))
 
 
-def spacetime_reference(toy: Toy, constraints) -> float:
+def spacetime_reference(toy: Toy, constraints, wait_cost: float = 0.0) -> float:
     """Optimal constrained cost by brute force: Dijkstra over explicit (v, t) states.
 
     Past the latest constraint time T nothing is constrained, and from there a
@@ -152,7 +152,7 @@ def spacetime_reference(toy: Toy, constraints) -> float:
         if t == cap:
             continue
         ids, lens = gr.neighbors(v)
-        moves = [(v, 0.0)] + [(x, w) for x, w in zip(ids.tolist(), lens.tolist())
+        moves = [(v, wait_cost)] + [(x, w) for x, w in zip(ids.tolist(), lens.tolist())
                               if toy.validity[(min(v, x), max(v, x))]]
         for x, w in moves:
             if forbidden(cons, v, x, t) or d + w >= dist.get((x, t + 1), float("inf")):
@@ -480,3 +480,22 @@ def test_open_ranges_and_arrival_deadline_match_brute_force(seed, dim, k, deadli
         assert res.status is Status.SOLVED, search.__name__
         check_path(toy, res, cons)
         assert res.cost == pytest.approx(best)
+
+
+@settings(max_examples=80, deadline=None)
+@given(seed=seeds, k=st.integers(1, 10), wait_cost=st.sampled_from([0.3, 1.0, 4.0]))
+def test_wait_cost_matches_brute_force(seed, k, wait_cost):
+    """Charging waits inside the search: same optimum as the reference with
+    wait edges of that cost (waits at the goal after arrival stay free)."""
+    toy = Toy(seed, n=25, dim=3, p_invalid=0.2)
+    cons = random_constraints(toy, seed, k, False)
+    best = spacetime_reference(toy, cons, wait_cost)
+    for search in (astar, leastar):
+        toy.reset()
+        res = search(toy.graph, toy.valid, eps=1.0, constraints=cons, wait_cost=wait_cost)
+        if not np.isfinite(best):
+            assert res.status is Status.NO_SOLUTION
+            continue
+        assert res.solved and res.cost == pytest.approx(best)
+        waits = sum(u == v for u, v in zip(res.vertices, res.vertices[1:]))
+        assert res.cost == pytest.approx(path_cost(toy.graph, res.vertices) + wait_cost * waits)

@@ -5,6 +5,21 @@ space-time LEA* it is CBLS. Every low-level search of one query shares the
 evaluator, so its motion cache makes an edge checked in one constraint-tree
 node free in every other; arm-arm results are cached the same way.
 
+Waits cost nothing, so the paper's split loops forever when an arm B runs
+into an arm A that already sits at its goal: B waits one more step at the
+same cost, meets A again, and so on. Such *target conflicts* are split as in
+CBSH2-RTC (Li et al. 2021): either A arrives for good only after t (a goal
+wait constraint), or A is at its goal by t and B may never take that motion
+from t on (an open-ended constraint for B, an arrival deadline for A). Both
+children together keep every solution, so the search stays optimal.
+
+Free waits also let one conflict be postponed step after step at no cost,
+so that a constraint tree can grow without bound at one cost when only a
+detour resolves a conflict. Inside the search each step an arm waits before
+its goal therefore costs ``wait_cost`` (default 1.0, in L1 radians; 0 gives
+the paper's objective). The plan's reported cost keeps DESIGN.md's rule:
+waits are free.
+
 Beyond the paper, ``focal_w`` switches on ECBS-style focal selection at the
 high level: among open nodes whose cost is within ``focal_w`` times the best,
 expand the one with the fewest conflicts. The cost stays within ``focal_w``
@@ -26,15 +41,16 @@ from ..metric import path_length
 from ..problem import Problem, PlannerSettings
 from ..result import Plan, SearchResult, Stats, Status
 from ..roadmap.graph import QueryGraph, Roadmap
+from ..search.spacetime import FOREVER, ConstraintSet
 from .conflicts import Conflict, all_conflicts, first_conflict, padded, padded_configs
 
-Constraint = tuple[int, int, int]  # (u, v, t): may not move u -> v during step t
 LowLevel = Callable[..., SearchResult]
+DEFAULT_WAIT_COST = 1.0
 
 
 @dataclass
 class CTNode:
-    constraints: tuple[frozenset, ...]
+    constraints: tuple[ConstraintSet, ...]
     results: tuple[SearchResult, ...]
     cost: float
     conflicts: int = 0
@@ -61,13 +77,15 @@ class ConflictBasedSearch:
         before = evaluator.stats()
         stats = Stats()
         focal_w = settings.options.get("focal_w")
+        wait_cost = float(settings.options.get("wait_cost", DEFAULT_WAIT_COST))
         graphs = [QueryGraph(rm, [s, g]) for rm, s, g in
                   zip(self.roadmaps, problem.starts, problem.goals)]
         valid = [self._validity(evaluator, i, g) for i, g in enumerate(graphs)]
 
-        def solve(i: int, constraints: frozenset) -> SearchResult:
+        def solve(i: int, constraints: ConstraintSet) -> SearchResult:
             res = self.low_level(graphs[i], valid[i], eps=settings.eps,
-                                 constraints=constraints or None, deadline=deadline)
+                                 constraints=constraints or None, deadline=deadline,
+                                 wait_cost=wait_cost)
             stats.vertex_expansions += res.stats.vertex_expansions
             stats.queue_operations += res.stats.queue_operations
             if res.status is Status.TIMEOUT:
@@ -92,7 +110,10 @@ class ConflictBasedSearch:
         k = max(len(r.vertices) for r in best.results)
         paths = [padded_configs(r.configs, k) for r in best.results]
         cost = float(sum(path_length(p) for p in paths))
-        extra = {"focal_w": focal_w} if focal_w else {}
+        # The search objective: L1 plus the wait charge, what the CT minimises.
+        extra = {"objective": float(best.cost), "wait_cost": wait_cost}
+        if focal_w:
+            extra["focal_w"] = focal_w
         return Plan(Status.SOLVED, self.name, settings.eps, paths, cost, elapsed, stats, extra)
 
     @staticmethod
@@ -105,7 +126,7 @@ class ConflictBasedSearch:
 
     def _search(self, problem, evaluator, settings, solve, stats, focal_w, deadline):
         n = problem.num_arms
-        empty = frozenset()
+        empty = ConstraintSet()
         root_results = []
         for i in range(n):
             res = solve(i, empty)
@@ -128,10 +149,7 @@ class ConflictBasedSearch:
                 return Status.SOLVED, node
             if max_nodes is not None and stats.ct_nodes >= max_nodes:
                 return Status.TIMEOUT, None
-            for arm in (conflict.i, conflict.k):
-                child = self._child(node, arm, conflict, solve)
-                if child is None:
-                    continue
+            for child in self._split(node, conflict, solve):
                 if focal_w:
                     child.conflicts = len(all_conflicts(evaluator, child.configs()))
                 heapq.heappush(open_list, (child.cost, next(tie), child))
@@ -149,17 +167,61 @@ class ConflictBasedSearch:
         return best[2]
 
     @staticmethod
-    def _child(node: CTNode, arm: int, conflict: Conflict, solve) -> CTNode | None:
-        res = node.results[arm]
-        horizon_len = conflict.t + 2
-        verts = padded(res.vertices, horizon_len)
-        constraint: Constraint = (verts[conflict.t], verts[conflict.t + 1], conflict.t)
+    def _split(node: CTNode, conflict: Conflict, solve) -> list[CTNode]:
+        """The children of a conflict: one new constraint set per side."""
+        t = conflict.t
+        steps = [padded(r.vertices, t + 2) for r in node.results]
+        arrived = [len(r.vertices) - 1 <= t for r in node.results]
+        i, k = conflict.i, conflict.k
+        if arrived[i] != arrived[k]:
+            # Target conflict: ``sitter`` waits at its goal for good, ``mover`` runs into it.
+            sitter, mover = (i, k) if arrived[i] else (k, i)
+            goal = steps[sitter][-1]
+            u, v = steps[mover][t], steps[mover][t + 1]
+            return [c for c in (
+                ConflictBasedSearch._child(node, {sitter: node.constraints[sitter].with_constraint(
+                    (goal, goal, t))}, solve),
+                ConflictBasedSearch._child(node, {
+                    mover: node.constraints[mover].with_constraint((u, v, t, FOREVER)),
+                    sitter: node.constraints[sitter].with_deadline(t)}, solve),
+            ) if c is not None]
+        children = []
+        for arm in (i, k):
+            move = (steps[arm][t], steps[arm][t + 1], t)
+            child = ConflictBasedSearch._child(
+                node, {arm: node.constraints[arm].with_constraint(move)}, solve)
+            if child is not None:
+                children.append(child)
+        return children
+
+    @staticmethod
+    def _child(node: CTNode, changes: dict[int, ConstraintSet], solve) -> CTNode | None:
+        """A copy of ``node`` with new constraint sets; arms whose path breaks one are replanned."""
         constraints = list(node.constraints)
-        constraints[arm] = node.constraints[arm] | {constraint}
-        new = solve(arm, constraints[arm])
-        if not new.solved:
-            return None
         results = list(node.results)
-        results[arm] = new
-        cost = node.cost - res.cost + new.cost
+        for arm, cs in changes.items():
+            constraints[arm] = cs
+            if not _honours(results[arm].vertices, cs):
+                new = solve(arm, cs)
+                if not new.solved:
+                    return None
+                results[arm] = new
+        cost = sum(r.cost for r in results)
         return CTNode(tuple(constraints), tuple(results), cost)
+
+
+def _honours(vertices: list[int], cs: ConstraintSet) -> bool:
+    """Does a path (one vertex per step, waiting at its end forever) satisfy ``cs``?"""
+    end = len(vertices) - 1
+    if cs.arrive_by is not None and end > cs.arrive_by:
+        return False
+    goal = vertices[-1]
+    for c in cs:
+        u, v, t0 = c[0], c[1], c[2]
+        t1 = c[3] if len(c) == 4 else t0
+        if u == v == goal and t1 >= end:
+            return False  # the arm waits at its goal during the forbidden steps
+        for t in range(t0, min(t1, end - 1) + 1):
+            if vertices[t] == u and vertices[t + 1] == v:
+                return False
+    return True

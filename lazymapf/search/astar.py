@@ -12,29 +12,31 @@ from .spacetime import NEVER, OPEN, Constraints, Labels, SpaceTime
 
 def astar(graph: SearchGraph, valid: EdgeValid, eps: float = 1.0,
           constraints: Constraints | None = None,
-          deadline: float | None = None) -> SearchResult:
+          deadline: float | None = None, wait_cost: float = 0.0) -> SearchResult:
     """A* from ``graph.start`` to ``graph.goal`` with h = eps * L1.
 
     Expanding a vertex evaluates every outgoing edge to a not-closed
     neighbour, as A* does when it generates successors. With ``constraints``
-    it searches space-time labels (see :mod:`.spacetime`).
+    it searches space-time labels (see :mod:`.spacetime`), each step waited
+    costing ``wait_cost``.
     """
     t0 = time.perf_counter()
     stats = Stats()
-    status, goal, labels = astar_core(graph, EdgeMemo(valid), eps, constraints, deadline, stats)
+    status, goal, labels = astar_core(graph, EdgeMemo(valid), eps, constraints, deadline, stats,
+                                      wait_cost)
     return labels.result(graph, status, stats, t0, goal)
 
 
 def astar_core(graph: SearchGraph, valid: EdgeValid, eps: float,
-               constraints: Constraints | None, deadline: float | None, stats: Stats
-               ) -> tuple[Status, int, Labels]:
+               constraints: Constraints | None, deadline: float | None, stats: Stats,
+               wait_cost: float = 0.0) -> tuple[Status, int, Labels]:
     """The A* loop; returns (status, goal label id, labels).
 
     ``valid`` is called as given (no memo here): LazySP reuses this loop with
     a free "not known to be invalid" predicate.
     """
     start, goal = graph.start, graph.goal
-    st = SpaceTime(graph.num_vertices, goal, constraints)
+    st = SpaceTime(graph.num_vertices, goal, constraints, wait_cost)
     labels = Labels(st, start)
     n = st.n
     h = graph.heuristic(goal, eps).tolist()
@@ -64,9 +66,10 @@ def astar_core(graph: SearchGraph, valid: EdgeValid, eps: float,
             # The closed test is Labels.closed inlined: this is the innermost
             # loop. ``valid`` is memoised, so one call per move costs one check
             # per neighbour.
-            if closed_from.get(iv, NEVER) <= a1 or not valid(v, x):
-                continue
             gn = gs + w
+            if (labels.closed(iv, a1, gn) if wait_cost else closed_from.get(iv, NEVER) <= a1) \
+                    or not valid(v, x):
+                continue
             nid = labels.add(iv, x, a1, gn, lid, depart)
             if nid >= 0:
                 heappush(heap, (gn + h[x], -gn, a1 * n + x, nid))

@@ -12,14 +12,14 @@ from .spacetime import DEAD, Constraints, Labels, SpaceTime
 
 def leastar(graph: SearchGraph, valid: EdgeValid, eps: float = 1.0,
             constraints: Constraints | None = None,
-            deadline: float | None = None) -> SearchResult:
+            deadline: float | None = None, wait_cost: float = 0.0) -> SearchResult:
     """LEA* from ``graph.start`` to ``graph.goal`` with h = eps * L1.
 
     The queue holds edges keyed by f(e) = g(v0) + w(e) + h(v1); an edge is
     evaluated only when popped, and the search stops once g(goal) <= f(top).
     With ``constraints`` it searches space-time labels (see :mod:`.spacetime`):
     an edge entry is (label, neighbour, departure time); waits cost 0 and need
-    no evaluation.
+    no evaluation (each step waited costs ``wait_cost`` in the search).
 
     ``stats.vertex_expansions`` counts the times a label's out-edges were queued.
     """
@@ -27,7 +27,7 @@ def leastar(graph: SearchGraph, valid: EdgeValid, eps: float = 1.0,
     stats = Stats()
     valid = EdgeMemo(valid)
     start, goal = graph.start, graph.goal
-    st = SpaceTime(graph.num_vertices, goal, constraints)
+    st = SpaceTime(graph.num_vertices, goal, constraints, wait_cost)
     labels = Labels(st, start)
     n = st.n
     h = graph.heuristic(goal, eps).tolist()

@@ -92,11 +92,15 @@ class SpaceTime:
     """The constraints of one query, indexed for the successor rule and goal test."""
 
     __slots__ = ("n", "goal", "horizon", "goal_from", "arrive_by", "waits", "moves",
-                 "blocked_forever")
+                 "blocked_forever", "wait_cost")
 
-    def __init__(self, num_vertices: int, goal: int, constraints: Constraints | None = None):
+    def __init__(self, num_vertices: int, goal: int, constraints: Constraints | None = None,
+                 wait_cost: float = 0.0):
         self.n = num_vertices
         self.goal = goal
+        # Charged per step waited before the goal. Zero is the plan semantics;
+        # a positive value breaks the ties between otherwise equal timings.
+        self.wait_cost = float(wait_cost)
         ranges = [(c[0], c[1], c[2], c[2]) if len(c) == 3 else tuple(c) for c in constraints or ()]
         self.arrive_by: int | None = getattr(constraints, "arrive_by", None)
         # Past the latest finite time (and the start of every open range) the
@@ -183,13 +187,14 @@ class SpaceTime:
             last = min(last, self.arrive_by - 1)
             if t > last:
                 return
+        wc = self.wait_cost
         wx = self.waits.get(x)
         if not wx:
-            out.append((x, w, t, min(t + 1, H), x))
+            out.append((x, w + wc * (t - a), t, min(t + 1, H), x))
             return
         # Arrival t + 1 lies in x's interval k (k wait times before it).
         k = bisect_left(wx, t + 1)
-        out.append((x, w, t, min(t + 1, H), k * n + x))
+        out.append((x, w + wc * (t - a), t, min(t + 1, H), k * n + x))
         for tc in wx[k:]:
             if tc <= t:
                 continue  # the previous departure already arrives after tc
@@ -199,7 +204,7 @@ class SpaceTime:
             if t > last or (t >= H and (v, x) in self.blocked_forever):
                 break
             k = bisect_left(wx, t + 1, k)
-            out.append((x, w, t, min(t + 1, H), k * n + x))
+            out.append((x, w + wc * (t - a), t, min(t + 1, H), k * n + x))
 
 
 class Labels:
@@ -211,7 +216,7 @@ class Labels:
     exactly as the plain searches break them on vertex ids.
     """
 
-    __slots__ = ("st", "n", "rec", "status", "front", "closed_from")
+    __slots__ = ("st", "n", "rec", "status", "front", "closed_from", "closed_labels", "wc")
 
     def __init__(self, st: SpaceTime, start: int):
         self.st = st
@@ -223,6 +228,9 @@ class Labels:
         self.front: dict[int, list[tuple[int, float, int]]] = {iv: [(0, 0.0, 0)]}
         # Interval id -> earliest arrival of a label A* expanded there.
         self.closed_from: dict[int, int] = {}
+        # With a wait cost, arrival alone no longer orders labels: keep (a, g).
+        self.wc = st.wait_cost
+        self.closed_labels: dict[int, list[tuple[int, float]]] = {}
 
     def key(self, lid: int) -> int:
         r = self.rec[lid]
@@ -238,26 +246,34 @@ class Labels:
         """Does a live label in interval ``iv`` arrive no later than a at no higher cost?"""
         fr = self.front.get(iv)
         if fr:
+            wc = self.wc
             for a0, g0, _ in fr:
-                if a0 <= a and g0 <= g:
+                if a0 <= a and g0 + wc * (a - a0) <= g:
                     return True
         return False
 
     def close(self, lid: int) -> None:
         """Mark ``lid`` expanded by A*."""
         self.status[lid] = CLOSED
-        _, a, _, _, _, iv = self.rec[lid]
+        _, a, g, _, _, iv = self.rec[lid]
         if a < self.closed_from.get(iv, NEVER):
             self.closed_from[iv] = a
+        if self.wc:
+            self.closed_labels.setdefault(iv, []).append((a, g))
 
-    def closed(self, iv: int, a: int) -> bool:
-        """Has A* closed arrival ``a`` in interval ``iv``?
+    def closed(self, iv: int, a: int, g: float) -> bool:
+        """Has A* closed arrival ``a`` at cost ``g`` in interval ``iv``?
 
-        It has once it expanded a label of that interval that arrived no
-        later: with a consistent heuristic that label is also no more
-        expensive than any label still to come there.
+        Without a wait cost it has once it expanded a label of that interval
+        that arrived no later: with a consistent heuristic that label is also
+        no more expensive than any label still to come there. With one, an
+        expanded label must arrive no later and cost no more once the wait in
+        between is paid.
         """
-        return self.closed_from.get(iv, NEVER) <= a
+        if not self.wc:
+            return self.closed_from.get(iv, NEVER) <= a
+        wc = self.wc
+        return any(a0 <= a and g0 + wc * (a - a0) <= g for a0, g0 in self.closed_labels.get(iv, ()))
 
     def add(self, iv: int, x: int, a: int, g: float, parent: int, depart: int) -> int:
         """Record the label (x, a, g) in interval ``iv``, reached from ``parent``
@@ -272,11 +288,12 @@ class Labels:
             self.front[iv] = [(a, g, lid)]
         else:
             keep = []
+            wc = self.wc
             for e in fr:
                 a0, g0, i = e
-                if a0 <= a and g0 <= g:
+                if a0 <= a and g0 + wc * (a - a0) <= g:
                     return -1
-                if a <= a0 and g <= g0:
+                if a <= a0 and g + wc * (a0 - a) <= g0:
                     if self.status[i] == OPEN:
                         self.status[i] = DEAD
                 else:
