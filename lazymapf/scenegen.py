@@ -34,19 +34,26 @@ def random_boxes(rng: np.random.Generator, count: int, low=(-0.7, -0.7, 0.0),
 
 
 def tabletop_obstacles(rng: np.random.Generator, boxes: int, extent=(1.6, 1.6),
-                       center=(0.3, 0.0), ceiling=1.45) -> list[dict]:
-    """Table (top at z = 0), back wall, ceiling and ``boxes`` random boxes on the table."""
+                       center=(0.3, 0.0), ceiling=1.45, wall_x=-0.4,
+                       base_clearance=0.3) -> list[dict]:
+    """Table (top at z = 0), back wall, ceiling and ``boxes`` random boxes on the table.
+
+    The arm stands at the origin; boxes keep ``base_clearance`` from it so that
+    no box swallows the arm's first links (every configuration would collide).
+    """
     cx, cy = center
     ex, ey = extent
     obs = [
         _box([ex, ey, 0.05], [cx, cy, TABLE_TOP - 0.025]),
-        _box([0.05, ey, ceiling], [cx - ex / 2 + 0.325, cy, ceiling / 2]),  # back wall
+        _box([0.05, ey, ceiling], [wall_x - 0.025, cy, ceiling / 2]),  # back wall
         _box([ex, ey, 0.05], [cx, cy, ceiling + 0.025]),  # ceiling
     ]
-    for _ in range(boxes):
+    while len(obs) < boxes + 3:
         w, d, h = rng.uniform([0.05, 0.05, 0.10], [0.20, 0.20, 0.50])
-        x = rng.uniform(cx - ex / 2 + 0.55, cx + ex / 2 - 0.1)
+        x = rng.uniform(0.2, cx + ex / 2 - 0.1)
         y = rng.uniform(cy - ey / 2 + 0.1, cy + ey / 2 - 0.1)
+        if np.hypot(x, y) - np.hypot(w, d) / 2 < base_clearance:
+            continue
         obs.append(_box([w, d, h], [x, y, TABLE_TOP + h / 2], [0.0, 0.0, rng.uniform(-np.pi, np.pi)]))
     return obs
 
