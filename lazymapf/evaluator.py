@@ -112,11 +112,14 @@ class Evaluator:
     """
 
     def __init__(self, world: World, resolution: float = DEFAULT_RESOLUTION, cache: bool = True,
-                 threads: int = 1):
+                 threads: int = 1, certified: bool = False):
         if not resolution > 0:
             raise ValueError(f"resolution must be positive, got {resolution}")
         self.world = world
         self.threads = threads
+        # certified: motions checked by conservative advancement (lazymapf.certified)
+        self.certified = bool(certified)
+        self._certified = None
         self.resolution = float(resolution)
         self.cache_enabled = cache
         self.counters = Counters()
@@ -167,6 +170,12 @@ class Evaluator:
             self._composite = CollisionChecker(model, geom, pairs, self.threads)
         return self._composite
 
+    def _certified_checks(self):
+        if self._certified is None:
+            from .certified import CertifiedChecks
+            self._certified = CertifiedChecks(self.world)
+        return self._certified
+
     # -- single arm -------------------------------------------------------
     def config_valid(self, i: int, q: np.ndarray) -> bool:
         """Arm i at q is free of self-collision and of the obstacles."""
@@ -192,9 +201,12 @@ class Evaluator:
                 return hit
         t0 = time.perf_counter()
         self.counters.edge_evaluations += 1
-        samples = motion_samples(np.asarray(q0, dtype=float), np.asarray(q1, dtype=float), self.resolution)
-        hit, checked = self._arm[i].first_collision(samples)
-        ok = not hit
+        if self.certified:
+            ok, checked = self._certified_checks().arm(i).motion_free(q0, q1)
+        else:
+            samples = motion_samples(np.asarray(q0, dtype=float), np.asarray(q1, dtype=float), self.resolution)
+            hit, checked = self._arm[i].first_collision(samples)
+            ok = not hit
         self.counters.config_checks += checked
         self.counters.check_time_s += time.perf_counter() - t0
         if key is not None:
@@ -224,10 +236,14 @@ class Evaluator:
                 return hit
         t0 = time.perf_counter()
         self.counters.pair_checks += 1
-        si, sk = joint_samples([np.asarray(qi0, float), np.asarray(qk0, float)],
-                               [np.asarray(qi1, float), np.asarray(qk1, float)], self.resolution)
-        hit, checked = self._pair_checker(i, k).first_collision(np.hstack([si, sk]))
-        ok = not hit
+        if self.certified:
+            ok, checked = self._certified_checks().pair(i, k).motion_free(np.concatenate([qi0, qk0]),
+                                                                          np.concatenate([qi1, qk1]))
+        else:
+            si, sk = joint_samples([np.asarray(qi0, float), np.asarray(qk0, float)],
+                                   [np.asarray(qi1, float), np.asarray(qk1, float)], self.resolution)
+            hit, checked = self._pair_checker(i, k).first_collision(np.hstack([si, sk]))
+            ok = not hit
         self.counters.config_checks += checked
         self.counters.check_time_s += time.perf_counter() - t0
         if key is not None:
@@ -255,9 +271,12 @@ class Evaluator:
         """
         t0 = time.perf_counter()
         self.counters.edge_evaluations += 1
-        samples = motion_samples(np.asarray(q0, float), np.asarray(q1, float), self.resolution)
-        hit, checked = self._composite_checker().first_collision(samples)
-        ok = not hit
+        if self.certified:
+            ok, checked = self._certified_checks().composite().motion_free(q0, q1)
+        else:
+            samples = motion_samples(np.asarray(q0, float), np.asarray(q1, float), self.resolution)
+            hit, checked = self._composite_checker().first_collision(samples)
+            ok = not hit
         self.counters.config_checks += checked
         self.counters.check_time_s += time.perf_counter() - t0
         return ok

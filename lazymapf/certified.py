@@ -1,0 +1,342 @@
+"""Certified motion checks: no contact anywhere on a straight joint-space motion.
+
+After Schwarzer, Saha and Latombe, "Exact collision checking of robot paths"
+(WAFR 2002; IEEE T-RO 2005). Along a straight motion from ``qa`` to ``qb``
+every point of the geometry ``g`` moves by at most ``w_g . |qb - qa|``: a
+revolute joint ``j`` upstream of ``g`` moves a point ``p`` at speed
+``|dq_j| * dist(p, axis_j) <= |dq_j| * |p - o_j|``, and ``|p - o_j|`` is
+bounded, whatever the configuration, by the length of the kinematic chain from
+joint ``j``'s origin to the farthest point of ``g`` (joint offsets plus the
+geometry's extent); a prismatic joint moves it by ``|dq_j|``. A pair of
+geometries that are ``d(qa)`` and ``d(qb)`` apart at the ends of a segment
+cannot touch on it while ``d(qa) + d(qb) > w_pair . |qb - qa|`` (contact at
+``t`` needs ``d(qa) <= w . |q(t) - qa|`` and ``d(qb) <= w . |qb - q(t)|``).
+Segments on which some pair fails that test are bisected, only for the failing
+pairs, until every pair is certified, a visited configuration collides, or a
+segment gets shorter than ``min_step`` (then the motion is reported in
+collision: conservative, so the check always terminates).
+
+Pair weights: two geometries of one arm share their common upstream joints,
+which move them rigidly together and cannot change their distance, so those
+joints are left out; for anything else (an arm and an obstacle, two arms) the
+weights add.
+
+The check runs on conservative geometry that contains the URDF collision
+geometry: primitives (boxes, spheres, cylinders, capsules) as they are, and
+every mesh replaced by its convex hull (Qhull), which contains the mesh and
+answers distance queries fast (GJK) where the mesh's BVH would not. A
+configuration visited by the check is in collision when a pair is closer than
+``margin`` (default 0.1 mm: Qhull and GJK round-off), so a motion certified
+free is free for the URDF geometry. Distances are first bounded from below by
+bounding spheres (one vectorised pass over all pairs); Coal distance queries
+are made only for the pairs that this bound does not already certify.
+"""
+
+from __future__ import annotations
+
+from collections import deque
+from itertools import combinations
+
+import coal
+import numpy as np
+import pinocchio as pin
+
+DEFAULT_MARGIN = 1e-4  # m
+DEFAULT_MIN_STEP = 1e-4  # rad, max-norm
+_TOL = 1e-9
+
+_HULLS: dict[tuple, coal.ConvexBase] = {}
+
+
+# -- conservative geometry ---------------------------------------------------
+def _is_mesh(shape) -> bool:
+    return shape.getObjectType() == coal.OBJECT_TYPE.OT_BVH
+
+
+def convex_hull(shape) -> coal.ConvexBase:
+    """The convex hull of a Coal BVH mesh (its vertices, as loaded and scaled)."""
+    verts = np.asarray(shape.vertices(), dtype=float)
+    key = (verts.shape, hash(verts.tobytes()))
+    hull = _HULLS.get(key)
+    if hull is None:
+        points = coal.StdVec_Vec3s()
+        points.extend(list(verts))
+        hull = coal.Convex.convexHull(points, False, "Qt")
+        _HULLS[key] = hull
+    return hull
+
+
+def conservative_shape(shape) -> coal.CollisionGeometry:
+    """A shape containing ``shape`` that answers distance queries fast."""
+    if _is_mesh(shape):
+        return convex_hull(shape)
+    if shape.getObjectType() != coal.OBJECT_TYPE.OT_GEOM:
+        raise TypeError(f"certified checks need primitive or mesh geometry, got {type(shape).__name__}")
+    return shape
+
+
+def conservative_object(obj: pin.GeometryObject) -> pin.GeometryObject:
+    return pin.GeometryObject(obj.name, obj.parentJoint, obj.parentFrame, obj.placement,
+                              conservative_shape(obj.geometry))
+
+
+def conservative_geometry(geom: pin.GeometryModel) -> pin.GeometryModel:
+    """A copy of ``geom`` (no pairs) with every mesh replaced by its convex hull."""
+    out = pin.GeometryModel()
+    for obj in geom.geometryObjects:
+        out.addGeometryObject(conservative_object(obj))
+    return out
+
+
+# -- bounds ------------------------------------------------------------------
+def bounding_sphere(shape) -> tuple[np.ndarray, float]:
+    """Center (in the shape's frame) and radius of a sphere containing ``shape``."""
+    if isinstance(shape, coal.Sphere):
+        return np.zeros(3), float(shape.radius)
+    if isinstance(shape, coal.Box):
+        return np.zeros(3), float(np.linalg.norm(shape.halfSide))
+    if isinstance(shape, coal.Capsule):
+        return np.zeros(3), float(shape.radius + shape.halfLength)
+    if isinstance(shape, coal.Cylinder):
+        return np.zeros(3), float(np.hypot(shape.radius, shape.halfLength))
+    if isinstance(shape, coal.ConvexBase):
+        pts = np.asarray(shape.points(), dtype=float)
+        center = 0.5 * (pts.min(axis=0) + pts.max(axis=0))
+        return center, float(np.linalg.norm(pts - center, axis=1).max())
+    shape.computeLocalAABB()
+    box = shape.aabb_local
+    lo, hi = np.asarray(box.min_, float), np.asarray(box.max_, float)
+    return 0.5 * (lo + hi), float(0.5 * np.linalg.norm(hi - lo))
+
+
+def extent(obj: pin.GeometryObject) -> float:
+    """Largest distance of a point of ``obj`` from its parent joint's origin."""
+    shape = obj.geometry
+    if isinstance(shape, coal.ConvexBase):
+        pts = np.asarray(shape.points(), dtype=float)
+        world = pts @ obj.placement.rotation.T + obj.placement.translation
+        return float(np.linalg.norm(world, axis=1).max())
+    c, r = bounding_sphere(shape)
+    return float(np.linalg.norm(obj.placement.act(c)) + r)
+
+
+def _chain(model: pin.Model, j: int) -> list[int]:
+    """Joint j and its ancestors, universe excluded, root first."""
+    out = []
+    while j > 0:
+        out.append(j)
+        j = model.parents[j]
+    return out[::-1]
+
+
+def _kind(model: pin.Model, j: int) -> str:
+    name = model.joints[j].shortname()
+    if model.joints[j].nq != 1:
+        raise ValueError(f"certified checks need 1-DoF joints, joint {model.names[j]} is {name}")
+    if name.startswith("JointModelP"):
+        return "P"
+    if name.startswith("JointModelR"):
+        return "R"
+    raise ValueError(f"unsupported joint {model.names[j]} ({name})")
+
+
+def displacement_weights(model: pin.Model, geom: pin.GeometryModel) -> np.ndarray:
+    """Matrix W (ngeoms x nq): a point of geometry g moves by at most W[g] . |dq|.
+
+    For revolute joint j upstream of g's joint k: ``W[g, j]`` is the chain
+    length from j's origin to the farthest point of g, i.e. the sum of the
+    joint offsets ``|t_i|`` for the joints i after j up to k (plus the travel of
+    prismatic joints among them) and g's extent from k's origin. Prismatic
+    joints get weight 1. Geometry fixed to the world gets zeros.
+    """
+    lo, hi = np.asarray(model.lowerPositionLimit, float), np.asarray(model.upperPositionLimit, float)
+    offset = np.zeros(model.njoints)
+    for i in range(1, model.njoints):
+        offset[i] = np.linalg.norm(model.jointPlacements[i].translation)
+        if _kind(model, i) == "P":
+            iq = model.idx_qs[i]
+            offset[i] += max(abs(lo[iq]), abs(hi[iq]))
+    W = np.zeros((geom.ngeoms, model.nq))
+    for g, obj in enumerate(geom.geometryObjects):
+        chain = _chain(model, obj.parentJoint)
+        reach = extent(obj)
+        # walk from the geometry's joint towards the root, accumulating the chain length
+        for pos in range(len(chain) - 1, -1, -1):
+            j = chain[pos]
+            W[g, model.idx_qs[j]] = 1.0 if _kind(model, j) == "P" else reach
+            reach += offset[j]
+    return W
+
+
+# -- the check ---------------------------------------------------------------
+class _Node:
+    __slots__ = ("q", "lb", "exact")
+
+    def __init__(self, q: np.ndarray, lb: np.ndarray):
+        self.q = q
+        self.lb = lb
+        self.exact = np.full(lb.shape, np.nan)
+
+
+class CertifiedChecker:
+    """Certified straight-motion checks for one model, conservative geometry and pair set."""
+
+    def __init__(self, model: pin.Model, geom: pin.GeometryModel, pairs: list[tuple[str, str]],
+                 margin: float = DEFAULT_MARGIN, min_step: float = DEFAULT_MIN_STEP):
+        self.model = model
+        self.geom = geom
+        self.margin = float(margin)
+        self.min_step = float(min_step)
+        geom.removeAllCollisionPairs()
+        ids = [(geom.getGeometryId(a), geom.getGeometryId(b)) for a, b in pairs]
+        for a, b in ids:
+            geom.addCollisionPair(pin.CollisionPair(a, b))
+        self.num_pairs = len(ids)
+        self.data = model.createData()
+        self.gdata = geom.createData()
+        for req in self.gdata.distanceRequests:
+            req.enable_nearest_points = False
+        self._pa = np.array([a for a, _ in ids], dtype=np.int64)
+        self._pb = np.array([b for _, b in ids], dtype=np.int64)
+        self.geometry_weights = Wg = displacement_weights(model, geom)
+        W = np.zeros((self.num_pairs, model.nq))
+        for p, (a, b) in enumerate(ids):
+            ja, jb = geom.geometryObjects[a].parentJoint, geom.geometryObjects[b].parentJoint
+            row = Wg[a] + Wg[b]
+            for j in set(_chain(model, ja)) & set(_chain(model, jb)):
+                row[model.idx_qs[j]] = 0.0  # moves both rigidly together
+            W[p] = row
+        self.W = W
+        centers, radii = [], []
+        for obj in geom.geometryObjects:
+            c, r = bounding_sphere(obj.geometry)
+            centers.append(obj.placement.act(c))
+            radii.append(r)
+        self._center = np.array(centers).reshape(-1, 3)
+        self._rsum = (np.array(radii)[self._pa] + np.array(radii)[self._pb]) if self.num_pairs else np.zeros(0)
+        self._lb_offset = self._rsum + self.margin
+        self._parent = np.array([obj.parentJoint for obj in geom.geometryObjects], dtype=np.int64)
+        self._at: _Node | None = None
+        self._placed = False
+        self.all_pairs = np.arange(self.num_pairs)
+
+    # distances at one configuration
+    def _node(self, q: np.ndarray) -> _Node:
+        pin.forwardKinematics(self.model, self.data, q)
+        H = np.array([m.homogeneous for m in self.data.oMi])[self._parent]
+        c = np.einsum("gij,gj->gi", H[:, :3, :3], self._center) + H[:, :3, 3]
+        diff = c[self._pa] - c[self._pb]
+        lb = np.sqrt(np.einsum("pi,pi->p", diff, diff)) - self._lb_offset
+        node = _Node(q, lb)
+        self._at = node
+        self._placed = False
+        return node
+
+    def _exact(self, node: _Node, idx: np.ndarray) -> np.ndarray:
+        todo = idx[np.isnan(node.exact[idx])]
+        if todo.size:
+            if self._at is not node:
+                pin.forwardKinematics(self.model, self.data, node.q)
+                self._at = node
+                self._placed = False
+            if not self._placed:
+                pin.updateGeometryPlacements(self.model, self.data, self.geom, self.gdata)
+                self._placed = True
+            for p in todo:
+                node.exact[p] = pin.computeDistance(self.geom, self.gdata, int(p)).min_distance - self.margin
+        return node.exact[idx]
+
+    def config_free(self, q: np.ndarray) -> bool:
+        """No pair closer than ``margin`` at q."""
+        node = self._node(np.asarray(q, dtype=float))
+        idx = self.all_pairs[node.lb <= 0.0]
+        return not bool((self._exact(node, idx) <= 0.0).any())
+
+    def motion_free(self, q0: np.ndarray, q1: np.ndarray) -> tuple[bool, int]:
+        """Whether the straight motion q0 -> q1 is certified free, and configurations visited."""
+        if not self.num_pairs:
+            return True, 0
+        a = self._node(np.asarray(q0, dtype=float))
+        b = self._node(np.asarray(q1, dtype=float))
+        visited = 2
+        queue = deque([(a, b, self.all_pairs)])
+        while queue:
+            a, b, P = queue.popleft()
+            dq = np.abs(b.q - a.q)
+            bound = self.W[P] @ dq + _TOL
+            fail = a.lb[P] + b.lb[P] <= bound
+            if not fail.any():
+                continue
+            P, bound = P[fail], bound[fail]
+            da = self._exact(a, P)
+            if (da <= 0.0).any():
+                return False, visited
+            db = self._exact(b, P)
+            if (db <= 0.0).any():
+                return False, visited
+            fail = da + db <= bound
+            if not fail.any():
+                continue
+            if dq.max() < self.min_step:
+                return False, visited  # grazing: give up, conservatively
+            m = self._node(0.5 * (a.q + b.q))
+            visited += 1
+            P = P[fail]
+            queue.append((a, m, P))
+            queue.append((m, b, P))
+        return True, visited
+
+
+# -- builders for the evaluator's three checks -------------------------------
+class CertifiedChecks:
+    """Lazily built certified checkers for a world: per arm, per arm pair, composite."""
+
+    def __init__(self, world, margin: float = DEFAULT_MARGIN, min_step: float = DEFAULT_MIN_STEP):
+        self.world = world
+        self.margin, self.min_step = margin, min_step
+        self._obstacles = [conservative_object(ob) for ob in world.obstacle_objects()]
+        self._geoms = [conservative_geometry(arm.collision) for arm in world.arms]
+        self._arm: dict[int, CertifiedChecker] = {}
+        self._pair: dict[tuple[int, int], CertifiedChecker] = {}
+        self._composite: CertifiedChecker | None = None
+
+    def _make(self, model, geom, pairs) -> CertifiedChecker:
+        return CertifiedChecker(model, geom, pairs, self.margin, self.min_step)
+
+    def _with_obstacles(self, geom: pin.GeometryModel) -> pin.GeometryModel:
+        for ob in self._obstacles:
+            geom.addGeometryObject(ob)
+        return geom
+
+    def arm(self, i: int) -> CertifiedChecker:
+        if i not in self._arm:
+            arm = self.world.arms[i]
+            geom = self._with_obstacles(self._geoms[i].copy())
+            pairs = list(arm.self_pairs) + [(g, ob.name) for g in arm.moving_geometry() for ob in self._obstacles]
+            self._arm[i] = self._make(arm.model, geom, pairs)
+        return self._arm[i]
+
+    def pair(self, i: int, k: int) -> CertifiedChecker:
+        if (i, k) not in self._pair:
+            a, b = self.world.arms[i], self.world.arms[k]
+            model, geom = pin.appendModel(a.model, b.model, self._geoms[i], self._geoms[k], 0, pin.SE3.Identity())
+            pairs = [(ga.name, gb.name) for ga in a.collision.geometryObjects for gb in b.collision.geometryObjects]
+            self._pair[(i, k)] = self._make(model, geom, pairs)
+        return self._pair[(i, k)]
+
+    def composite(self) -> CertifiedChecker:
+        if self._composite is None:
+            arms = self.world.arms
+            model, geom = pin.Model(arms[0].model), self._geoms[0].copy()
+            for k, arm in enumerate(arms[1:], start=1):
+                model, geom = pin.appendModel(model, arm.model, geom, self._geoms[k], 0, pin.SE3.Identity())
+            geom = self._with_obstacles(geom)
+            pairs = []
+            for arm in arms:
+                pairs += arm.self_pairs
+                pairs += [(g, ob.name) for g in arm.moving_geometry() for ob in self._obstacles]
+            for a, b in combinations(arms, 2):
+                pairs += [(ga.name, gb.name) for ga in a.collision.geometryObjects
+                          for gb in b.collision.geometryObjects]
+            self._composite = self._make(model, geom, pairs)
+        return self._composite
