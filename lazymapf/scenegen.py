@@ -136,7 +136,7 @@ def scene_to_toml(scene: Scene, extra: dict | None = None, header: str = "") -> 
         if isinstance(v, (list, tuple, np.ndarray)):
             return "[" + ", ".join(fmt(x) for x in v) + "]"
         if isinstance(v, float):
-            return repr(round(v, 6))
+            return repr(float(v))  # shortest text that reads back to the same float
         return repr(v)
 
     lines = [f"# {line}" for line in header.splitlines()] + ([""] if header else [])
