@@ -113,6 +113,54 @@ def _cmd_plan(args: argparse.Namespace) -> int:
     return EXIT_SOLVED if plan.solved else EXIT_UNSOLVED
 
 
+def _cmd_simulate(args: argparse.Namespace) -> int:
+    """Receding-horizon replanning among moving obstacles (lazymapf.replan.simulate).
+
+    Exit status: 0 every arm reached its goal without touching a moving
+    obstacle; 1 otherwise; 2 the input was rejected.
+    """
+    from robots import RobotLoadError
+
+    from .replan import scene_roadmaps, simulate
+    from .roadmap import RoadmapFileError
+    from .scene import SceneError, load_scene
+
+    if args.horizon < 0:
+        return _error(f"--horizon must be >= 0 steps, got {args.horizon}")
+    for flag, value in (("--step-time", args.step_time), ("--time-limit", args.time_limit)):
+        if value is not None and not value > 0:
+            return _error(f"{flag} must be positive, got {value}")
+    if args.eps is not None and not 1 <= args.eps < float("inf"):
+        return _error(f"--eps must be a finite number >= 1, got {args.eps}")
+    try:
+        scene = load_scene(args.scene)
+        planner = args.planner or scene.planner.get("name", "cbls")
+        if planner not in ("cbls", "cbs"):
+            return _error(f"simulate replans with cbls or cbs, not {planner!r}")
+        roadmaps = scene_roadmaps(scene, n=args.n, progress=not args.quiet)
+        sim = simulate(scene, args.horizon, roadmaps, planner=planner, eps=args.eps,
+                       time_limit=args.time_limit, step_time=args.step_time, max_steps=args.max_steps)
+    except (SceneError, RobotLoadError, RoadmapFileError, ValueError) as exc:
+        return _error(str(exc))
+    payload = sim.to_json(scene.robot_names)
+    payload["planner"] = planner
+    if args.json:
+        write_json_atomic(args.json, payload)
+    if args.html:
+        from .render import render_html
+
+        render_html(scene.world, sim.paths, args.html, step_time=sim.step_time)
+    if not args.quiet:
+        times = sim.plan_times[1:]
+        per = f", {1e3 * sum(times) / len(times):.1f} ms per replan (max {1e3 * max(times):.1f})" if times else ""
+        print(f"{planner}: horizon {sim.horizon_steps} steps ({sim.horizon_steps * sim.step_time:g} s), "
+              f"{sim.steps} steps executed, {sim.replans} replans{per}, "
+              f"{'reached' if sim.reached else 'did not reach'} the goals, "
+              f"{'touched a moving obstacle ' + str(len(sim.contacts)) + ' times' if sim.contact else 'no contact'}"
+              + (f", wrote {args.html}" if args.html else ""))
+    return EXIT_SOLVED if sim.success else EXIT_UNSOLVED
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="lazymapf", description="Fast multi-manipulator motion planning (CBLS).")
     sub = parser.add_subparsers(dest="command", required=True)
@@ -133,6 +181,20 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--html", help="write a meshcat animation of the solution here")
     p.add_argument("-q", "--quiet", action="store_true", help="no progress or summary output")
     p.set_defaults(func=_cmd_plan)
+    s = sub.add_parser("simulate", help="execute a scene with moving obstacles, replanning over a horizon")
+    s.add_argument("scene", help="scene file (TOML); obstacles may carry a trajectory")
+    s.add_argument("--horizon", type=int, required=True,
+                   help="steps of the obstacles' trajectories the planner sees (0: static planning)")
+    s.add_argument("--planner", help="cbls (default) | cbs")
+    s.add_argument("--eps", type=float, help="heuristic inflation (>= 1)")
+    s.add_argument("--time-limit", type=float, help="seconds per plan (default 15)")
+    s.add_argument("--step-time", type=float, help="seconds per roadmap step (default: [planner] step_time, else 0.2)")
+    s.add_argument("--max-steps", type=int, help="stop after this many steps")
+    s.add_argument("--n", type=int, help="roadmap size (default: the scene's [roadmap] n, else 1000)")
+    s.add_argument("--json", help="write the simulation report as JSON here")
+    s.add_argument("--html", help="write a meshcat animation of the executed motion here")
+    s.add_argument("-q", "--quiet", action="store_true", help="no progress or summary output")
+    s.set_defaults(func=_cmd_simulate)
     add_roadmap_commands(sub)
     add_bench_commands(sub)
     return parser

@@ -26,7 +26,8 @@ PLANNER_NAMES = ("cbls", "cbs", "leastar", "astar", "lazysp", "rrtconnect")
 OBSTACLE_TYPES = ("box", "sphere", "cylinder", "capsule", "mesh")
 
 _ARM_KEYS = {"robot", "urdf", "srdf", "base", "base_rpy", "start", "goal"}
-_OBSTACLE_KEYS = {"type", "size", "radius", "length", "path", "scale", "position", "rpy", "name"}
+_OBSTACLE_KEYS = {"type", "size", "radius", "length", "path", "scale", "position", "rpy", "name",
+                  "trajectory"}
 _ROADMAP_KEYS = {"n", "m_dist", "radius", "max_count", "seed"}
 _PLANNER_KEYS = {"name", "eps", "time_limit", "resolution", "seed", "max_ct_nodes", "certified",
                  "focal_w", "wait_cost", "simplify", "step_time"}
@@ -157,10 +158,20 @@ def _load_obstacle(table: Any, k: int, base_dir: Path) -> Obstacle:
     f = lambda key: _where("obstacles", k, key)  # noqa: E731
     need = {"box": ["size"], "sphere": ["radius"], "cylinder": ["radius", "length"],
             "capsule": ["radius", "length"], "mesh": ["path"]}[kind]
-    for key in need + ["position"]:
+    for key in need:
         if key not in table:
             raise SceneError(f"{f(key)}: missing (required for a {kind})")
-    position = _vector(table["position"], f("position"), 3)
+    trajectory = None
+    if "trajectory" in table:
+        if "position" in table:
+            raise SceneError(f"{f('position')}: give either position or trajectory, not both "
+                             f"(a moving obstacle starts at its first trajectory sample)")
+        trajectory = _trajectory(table["trajectory"], f("trajectory"))
+        position = trajectory[0, 1:]
+    elif "position" not in table:
+        raise SceneError(f"{f('position')}: missing (required for a {kind} without a trajectory)")
+    else:
+        position = _vector(table["position"], f("position"), 3)
     rpy = _vector(table.get("rpy", [0.0, 0.0, 0.0]), f("rpy"), 3)
     kw: dict[str, Any] = {}
     if kind == "box":
@@ -179,9 +190,22 @@ def _load_obstacle(table: Any, k: int, base_dir: Path) -> Obstacle:
         kw["scale"] = _vector(table.get("scale", [1.0, 1.0, 1.0]), f("scale"), 3, positive=True)
     name = table.get("name", "")
     try:
-        return make_obstacle(kind, se3(position, rpy), name=str(name), **kw)
+        return make_obstacle(kind, se3(position, rpy), name=str(name), trajectory=trajectory, **kw)
     except Exception as exc:  # a mesh Coal cannot read
         raise SceneError(f"{where}: cannot build {kind}: {exc}") from None
+
+
+def _trajectory(value: Any, where: str) -> np.ndarray:
+    """``[[t, x, y, z], ...]``: finite, four numbers a sample, times strictly increasing."""
+    if not isinstance(value, list) or not value:
+        raise SceneError(f"{where}: expected a non-empty list of [t, x, y, z] samples, got {value!r}")
+    rows = [_vector(row, f"{where} sample {k + 1} [t, x, y, z]", 4) for k, row in enumerate(value)]
+    out = np.stack(rows)
+    for k in range(1, len(out)):
+        if not out[k, 0] > out[k - 1, 0]:
+            raise SceneError(f"{where}: times must be strictly increasing; sample {k + 1} has t = "
+                             f"{out[k, 0]:g} after t = {out[k - 1, 0]:g}")
+    return out
 
 
 def _load_settings(data: dict) -> tuple[dict, dict]:

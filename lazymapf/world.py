@@ -1,4 +1,12 @@
-"""The world: arms with base placements and static obstacles as Coal shapes."""
+"""The world: arms with base placements and obstacles as Coal shapes.
+
+An obstacle may move: ``trajectory`` is an (K, 4) array of samples
+``[t, x, y, z]`` (times strictly increasing, seconds from the start of the
+simulation), piecewise linear in between, held at the first sample before it
+and at the last after it; the orientation stays that of ``placement``. The
+static evaluator sees only the static obstacles; the moving ones are for
+:mod:`lazymapf.dynamic`.
+"""
 
 from __future__ import annotations
 
@@ -18,17 +26,38 @@ def se3(position, rpy=(0.0, 0.0, 0.0)) -> pin.SE3:
 
 @dataclass
 class Obstacle:
-    """A static obstacle: a Coal shape at a placement, plus what rendering needs."""
+    """An obstacle: a Coal shape at a placement, plus what rendering needs.
+
+    With a ``trajectory`` it moves (see the module doc); ``placement`` is
+    then its pose at the first sample.
+    """
 
     kind: str  # box | sphere | cylinder | capsule | mesh
     shape: coal.CollisionGeometry
     placement: pin.SE3
     params: dict = field(default_factory=dict)
     name: str = ""
+    trajectory: np.ndarray | None = None
+
+    @property
+    def moving(self) -> bool:
+        return self.trajectory is not None
+
+    def positions_at(self, times) -> np.ndarray:
+        """Positions (N, 3) at the given times (seconds); a static obstacle stays put."""
+        times = np.atleast_1d(np.asarray(times, dtype=float))
+        if self.trajectory is None:
+            return np.repeat(self.placement.translation[None, :], len(times), axis=0)
+        tr = self.trajectory
+        # np.interp holds the end values outside the sampled range, as specified.
+        return np.stack([np.interp(times, tr[:, 0], tr[:, 1 + k]) for k in range(3)], axis=1)
+
+    def placement_at(self, t: float) -> pin.SE3:
+        return pin.SE3(self.placement.rotation, self.positions_at(t)[0])
 
 
 def make_obstacle(kind: str, placement: pin.SE3, *, size=None, radius=None, length=None,
-                  mesh_path=None, scale=(1.0, 1.0, 1.0), name: str = "") -> Obstacle:
+                  mesh_path=None, scale=(1.0, 1.0, 1.0), name: str = "", trajectory=None) -> Obstacle:
     """Build an obstacle shape; dimensions follow the scene file (box: full side lengths)."""
     if kind == "box":
         shape = coal.Box(*map(float, size))
@@ -48,7 +77,12 @@ def make_obstacle(kind: str, placement: pin.SE3, *, size=None, radius=None, leng
         params = {"path": str(mesh_path), "scale": [float(s) for s in scale]}
     else:
         raise ValueError(f"unknown obstacle type {kind!r}")
-    return Obstacle(kind, shape, placement, params, name)
+    if trajectory is not None:
+        trajectory = np.array(trajectory, dtype=float).reshape(-1, 4)
+        if len(trajectory) == 0 or np.any(np.diff(trajectory[:, 0]) <= 0) or not np.all(np.isfinite(trajectory)):
+            raise ValueError("trajectory: need finite [t, x, y, z] samples with strictly increasing times")
+        placement = pin.SE3(placement.rotation, trajectory[0, 1:].copy())
+    return Obstacle(kind, shape, placement, params, name, trajectory)
 
 
 def _prefixed(robot: Robot, prefix: str) -> tuple[pin.Model, pin.GeometryModel, pin.GeometryModel]:
@@ -120,7 +154,7 @@ class Arm:
 
 
 class World:
-    """Arms at their bases among static obstacles. Immutable once built."""
+    """Arms at their bases among obstacles (static or moving). Immutable once built."""
 
     def __init__(self, arms: list[tuple[Robot, pin.SE3]], obstacles: list[Obstacle] | None = None):
         self.arms: list[Arm] = [Arm.place(r, b, i) for i, (r, b) in enumerate(arms)]
@@ -141,5 +175,11 @@ class World:
         """Split a composite configuration into per-arm configurations."""
         return np.split(np.asarray(composite, dtype=float), np.cumsum(self.dofs)[:-1])
 
+    @property
+    def moving_obstacles(self) -> list[Obstacle]:
+        return [ob for ob in self.obstacles if ob.moving]
+
     def obstacle_objects(self) -> list[pin.GeometryObject]:
-        return [pin.GeometryObject(ob.name, 0, 0, ob.placement, ob.shape) for ob in self.obstacles]
+        """The static obstacles as geometry objects (moving ones are checked by lazymapf.dynamic)."""
+        return [pin.GeometryObject(ob.name, 0, 0, ob.placement, ob.shape)
+                for ob in self.obstacles if not ob.moving]

@@ -45,6 +45,7 @@ from ..search.spacetime import FOREVER, ConstraintSet
 from .conflicts import Conflict, all_conflicts, first_conflict, padded, padded_configs
 
 LowLevel = Callable[..., SearchResult]
+ExternalConflicts = Callable[[int, list, np.ndarray], list]
 DEFAULT_WAIT_COST = 1.0
 
 
@@ -66,10 +67,16 @@ class _Timeout(Exception):
 class ConflictBasedSearch:
     """CBS / CBLS planner: one roadmap per arm (arms of one model share it)."""
 
-    def __init__(self, name: str, low_level: LowLevel, roadmaps: list[Roadmap]):
+    def __init__(self, name: str, low_level: LowLevel, roadmaps: list[Roadmap],
+                 external_conflicts: ExternalConflicts | None = None):
         self.name = name
         self.low_level = low_level
         self.roadmaps = roadmaps
+        # Optional: conflicts of one arm's path with something outside the CBS
+        # problem (moving obstacles): (u, v, t) motions that arm must not take.
+        # They are checked before arm-arm conflicts and become constraints of
+        # that arm in a single child, as no choice between arms is involved.
+        self.external_conflicts = external_conflicts
 
     def plan(self, problem: Problem, evaluator: Evaluator, settings: PlannerSettings) -> Plan:
         t0 = time.perf_counter()
@@ -144,6 +151,15 @@ class ConflictBasedSearch:
                 raise _Timeout
             node = self._pop(open_list, focal_w)
             stats.ct_nodes += 1
+            if self.external_conflicts is not None:
+                changes = self._external(node)
+                if changes:
+                    child = self._child(node, changes, solve)
+                    if child is not None:
+                        if focal_w:
+                            child.conflicts = len(all_conflicts(evaluator, child.configs()))
+                        heapq.heappush(open_list, (child.cost, next(tie), child))
+                    continue
             conflict = first_conflict(evaluator, node.configs())
             if conflict is None:
                 return Status.SOLVED, node
@@ -154,6 +170,17 @@ class ConflictBasedSearch:
                     child.conflicts = len(all_conflicts(evaluator, child.configs()))
                 heapq.heappush(open_list, (child.cost, next(tie), child))
         return Status.NO_SOLUTION, None
+
+    def _external(self, node: CTNode) -> dict[int, ConstraintSet]:
+        """New constraint sets for the arms whose paths have external conflicts."""
+        changes = {}
+        for i, r in enumerate(node.results):
+            found = [c for c in self.external_conflicts(i, r.vertices, r.configs)
+                     if c not in node.constraints[i]]
+            if found:
+                changes[i] = ConstraintSet(node.constraints[i].items | set(found),
+                                           node.constraints[i].arrive_by)
+        return changes
 
     @staticmethod
     def _pop(open_list, focal_w) -> CTNode:

@@ -324,14 +324,16 @@ def _three(p) -> list[float]:
 
 def render_html(world: World, paths: list[np.ndarray], out_path, *, geometry: str = "collision",
                 fps: int = 30, seconds_per_step: float = 0.5, show_start_goal: bool = True,
-                title: str | None = None, loop: bool = True) -> Path:
+                title: str | None = None, loop: bool = True, step_time: float = 0.2) -> Path:
     """Write the world and the arms' motion to one self-contained HTML file.
 
     ``paths[i]`` is arm i's (K, dof_i) waypoint array (all arms the same K);
     between waypoints the joints move linearly, ``seconds_per_step`` per step,
     keyed ``fps`` times a second. ``geometry`` picks the arms' collision
     (default, small) or visual geometry; start and goal ghosts always use the
-    collision geometry. Returns the written path.
+    collision geometry. Moving obstacles (with a trajectory) are animated on
+    the same frames, at their positions at simulation time ``k * step_time``
+    for waypoint k (interpolated in between). Returns the written path.
     """
     if geometry not in ("collision", "visual"):
         raise ValueError(f"geometry must be 'collision' or 'visual', not {geometry!r}")
@@ -399,6 +401,19 @@ def render_html(world: World, paths: list[np.ndarray], out_path, *, geometry: st
         else:
             points += [M[:3, 3] for M in _joint_poses(arm.model, data, path[0], joints).values()]
         points.append(arm.base.translation)
+
+    moving = [ob for ob in world.obstacles if ob.moving]
+    if moving and K > 1:
+        frames = np.arange((K - 1) * step_frames + 1)
+        for ob in moving:
+            node = root["obstacles"][_node_name(ob.name, "")]
+            M = ob.placement.homogeneous.copy()
+            for frame, p in zip(frames, ob.positions_at(frames / step_frames * step_time)):
+                M[:3, 3] = p
+                with anim.at_frame(node, int(frame)) as f:
+                    f.set_transform(M)
+            r = _obstacle_radius(ob)
+            points += [ob.trajectory[:, 1:].min(axis=0) - r, ob.trajectory[:, 1:].max(axis=0) + r]
 
     # a light, neutral backdrop instead of meshcat's blue sky: the arms' colours stand out
     vis["/Background"].set_property("top_color", [0.97, 0.97, 0.98])
