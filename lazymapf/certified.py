@@ -170,7 +170,7 @@ def displacement_weights(model: pin.Model, geom: pin.GeometryModel) -> np.ndarra
 
 # -- the check ---------------------------------------------------------------
 class _Node:
-    __slots__ = ("q", "lb", "exact")
+    __slots__ = ("exact", "lb", "q")
 
     def __init__(self, q: np.ndarray, lb: np.ndarray):
         self.q = q
@@ -194,8 +194,6 @@ class CertifiedChecker:
         self.num_pairs = len(ids)
         self.data = model.createData()
         self.gdata = geom.createData()
-        for req in self.gdata.distanceRequests:
-            req.enable_nearest_points = False
         self._pa = np.array([a for a, _ in ids], dtype=np.int64)
         self._pb = np.array([b for _, b in ids], dtype=np.int64)
         self.geometry_weights = Wg = displacement_weights(model, geom)

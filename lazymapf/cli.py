@@ -56,6 +56,7 @@ def _cmd_plan(args: argparse.Namespace) -> int:
         time_limit = args.time_limit if args.time_limit is not None else float(cfg.get("time_limit", 15.0))
         resolution = args.resolution if args.resolution is not None else float(
             cfg.get("resolution", DEFAULT_RESOLUTION))
+        certified = bool(args.certified or cfg.get("certified", False))
         seed = args.seed if args.seed is not None else int(cfg.get("seed", scene.roadmap.get("seed", 0)))
         if eps < 1 or not eps < float("inf"):
             return _error(f"--eps must be a finite number >= 1, got {eps}")
@@ -92,13 +93,14 @@ def _cmd_plan(args: argparse.Namespace) -> int:
             options["simplify"] = True
         settings = PlannerSettings(eps=eps, time_limit=time_limit, seed=seed,
                                    max_ct_nodes=args.max_ct_nodes, options=options)
-        evaluator = Evaluator(scene.world, resolution=resolution)
+        evaluator = Evaluator(scene.world, resolution=resolution, certified=certified)
         plan = planner.plan(scene.problem, evaluator, settings)
     except (SceneError, RobotLoadError, PlannerError, RoadmapFileError) as exc:
         return _error(str(exc))
 
     payload = plan.to_json(scene.robot_names)
     payload["stats"]["resolution"] = resolution
+    payload["stats"]["certified"] = certified
     if args.json:
         write_json_atomic(args.json, payload)
     if args.html and plan.solved:
@@ -171,6 +173,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--time-limit", type=float, help="seconds (default 15)")
     p.add_argument("--seed", type=int, help="random seed (roadmap and sampling planners)")
     p.add_argument("--resolution", type=float, help="swept-interpolation step in rad (default 0.05)")
+    p.add_argument("--certified", action="store_true",
+                   help="certified motion checks: no contact anywhere between samples (conservative "
+                        "advancement on convex-hull/primitive geometry; slower)")
     p.add_argument("--n", type=int, help="roadmap size (default: the scene's [roadmap] n, else 1000)")
     p.add_argument("--max-ct-nodes", type=int, help="limit on constraint-tree nodes (cbs/cbls)")
     p.add_argument("--focal-w", type=float, help="ECBS-style focal bound for cbs/cbls (>= 1)")

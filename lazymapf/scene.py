@@ -227,6 +227,8 @@ def _load_settings(data: dict) -> tuple[dict, dict]:
     for key in ("eps", "time_limit", "resolution", "step_time", "focal_w"):
         if key in planner:
             _number(planner[key], _where("planner", None, key), positive=True)
+    if "certified" in planner and not isinstance(planner["certified"], bool):
+        raise SceneError(f"[planner] .certified: expected true or false, got {planner['certified']!r}")
     if "wait_cost" in planner and _number(planner["wait_cost"], "[planner] .wait_cost") < 0:
         raise SceneError(f"[planner] .wait_cost: must be >= 0, got {planner['wait_cost']}")
     if "focal_w" in planner and planner["focal_w"] < 1:

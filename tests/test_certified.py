@@ -1,0 +1,278 @@
+"""Certified motion checks: grazes between samples are caught, nothing the
+dense check sees is certified free, the geometry and the displacement bound
+are conservative, and planning works with the switch on."""
+
+from __future__ import annotations
+
+import coal
+import numpy as np
+import pinocchio as pin
+import pytest
+
+from lazymapf.certified import CertifiedChecks, conservative_shape
+from lazymapf.evaluator import CollisionChecker, Evaluator
+from lazymapf.world import World, make_obstacle, se3
+from robots import load_robot
+
+ROBOTS = ["panda", "iiwa14"]
+
+
+def checker_pairs(cc) -> list[tuple[str, str]]:
+    names = [g.name for g in cc.geom.geometryObjects]
+    return [(names[p.first], names[p.second]) for p in cc.geom.collisionPairs]
+
+
+def dense_collides(cc, q0, q1, step=1e-3) -> bool:
+    """Sampled check on the same conservative geometry, samples at most ``step``
+    metres apart for every point (by the displacement bound)."""
+    dense = CollisionChecker(cc.model, cc.geom.copy(), checker_pairs(cc))
+    reach = float((cc.W @ np.abs(q1 - q0)).max(initial=0.0))
+    n = max(2, int(np.ceil(reach / step)) + 1)
+    t = np.linspace(0.0, 1.0, n)[:, None]
+    hit, _ = dense.first_collision(q0 + t * (q1 - q0))
+    return hit
+
+
+def random_boxes(rng, k=8):
+    return [make_obstacle("box", se3(rng.uniform([-0.7, -0.7, 0.05], [0.7, 0.7, 1.1]),
+                                     rng.uniform(-np.pi, np.pi, 3)),
+                          size=rng.uniform([0.02, 0.02, 0.02], [0.3, 0.3, 0.3])) for _ in range(k)]
+
+
+# -- a graze between two samples -------------------------------------------
+def grazing_world():
+    """iiwa14's tip sphere swings (joint 2) past a 2 mm box; the box touches it
+    only around the middle of a 0.05 rad motion, whose only samples are its ends."""
+    robot = load_robot("iiwa14")
+    qm = np.array([0.0, 0.9, 0.0, -0.3, 0.0, 0.4, 0.0])
+    arm = World([(robot, se3([0, 0, 0]))]).arms[0]
+    data = arm.model.createData()
+    pin.forwardKinematics(arm.model, data, qm)
+    gdata = arm.collision.createData()
+    pin.updateGeometryPlacements(arm.model, data, arm.collision, gdata)
+    axis_o = data.oMi[2].translation
+    axis = data.oMi[2].rotation[:, 2]
+    best = None
+    for g, obj in enumerate(arm.collision.geometryObjects):
+        if isinstance(obj.geometry, coal.Sphere) and obj.parentJoint >= 3:
+            c = gdata.oMg[g].translation
+            radial = (c - axis_o) - axis * np.dot(c - axis_o, axis)
+            far = np.linalg.norm(radial) + obj.geometry.radius
+            if best is None or far > best[0]:
+                best = (far, c, radial / np.linalg.norm(radial), obj.geometry.radius)
+    _, c, u, rho = best
+    e = np.zeros(7)
+    e[1] = 0.025
+    # The outermost position along a ray (radial first) at which a 2 mm box still
+    # touches the arm at qm, kept if the box misses the arm at both ends.
+    rng = np.random.default_rng(0)
+    rays = [u] + [u + 0.5 * v for v in rng.normal(size=(40, 3))]
+    free = lambda box, q: Evaluator(World([(robot, se3([0, 0, 0]))], [box])).config_valid(0, q)
+    for ray in rays:
+        ray = ray / np.linalg.norm(ray)
+        for s in np.arange(rho + 0.05, 0.0, -2.5e-4):
+            box = make_obstacle("box", se3(c + ray * s), size=[0.002, 0.002, 0.002])
+            if not free(box, qm):
+                break
+        if free(box, qm - e) and free(box, qm + e):
+            break
+    else:
+        raise AssertionError("no grazing placement found")
+    return World([(robot, se3([0, 0, 0]))], [box]), qm - e, qm + e, qm
+
+
+def test_graze_between_samples_is_caught():
+    world, q0, q1, qm = grazing_world()
+    plain = Evaluator(world, resolution=0.05, cache=False)
+    assert plain.config_valid(0, q0) and plain.config_valid(0, q1)
+    assert not plain.config_valid(0, qm)  # the graze is real
+    assert plain.motion_valid(0, q0, q1)  # and the samples miss it
+    cert = Evaluator(world, resolution=0.05, cache=False, certified=True)
+    assert not cert.motion_valid(0, q0, q1)
+    assert cert.counters.edge_evaluations == 1
+    # Away from the box, the same swing is certified free.
+    far = World([(world.arms[0].robot, se3([0, 0, 0]))],
+                [make_obstacle("box", se3([2.0, 2.0, 0.5]), size=[0.1, 0.1, 0.1])])
+    assert Evaluator(far, certified=True).motion_valid(0, q0, q1)
+
+
+# -- soundness on random motions ---------------------------------------------
+@pytest.mark.parametrize("name", ROBOTS)
+def test_never_free_where_dense_check_finds_contact(name):
+    rng = np.random.default_rng(7)
+    robot = load_robot(name)
+    free = contact = 0
+    for trial in range(4):
+        world = World([(robot, se3([0, 0, 0]))], random_boxes(rng))
+        cc = CertifiedChecks(world).arm(0)
+        for _ in range(10):
+            q0 = robot.sample_uniform(rng)
+            d = rng.normal(size=robot.dof)
+            q1 = np.clip(q0 + d * rng.uniform(0.05, 0.6) / np.abs(d).max(), robot.lower, robot.upper)
+            ok, _ = cc.motion_free(q0, q1)
+            hit = dense_collides(cc, q0, q1)
+            assert not (ok and hit), (trial, q0, q1)
+            free += ok
+            contact += hit
+    assert free > 0 and contact > 0  # both outcomes were exercised
+
+
+def test_arms_apart_and_composite_are_sound(two_panda_world, panda):
+    rng = np.random.default_rng(3)
+    checks = CertifiedChecks(two_panda_world)
+    pair, comp = checks.pair(0, 1), checks.composite()
+    seen = set()
+    for _ in range(25):
+        qa0, qb0 = panda.sample_uniform(rng), panda.sample_uniform(rng)
+        qa1 = np.clip(qa0 + rng.uniform(-0.4, 0.4, 7), panda.lower, panda.upper)
+        qb1 = np.clip(qb0 + rng.uniform(-0.4, 0.4, 7), panda.lower, panda.upper)
+        q0, q1 = np.r_[qa0, qb0], np.r_[qa1, qb1]
+        for cc in (pair, comp):
+            ok, _ = cc.motion_free(q0, q1)
+            hit = dense_collides(cc, q0, q1, step=2e-3)
+            assert not (ok and hit)
+            seen.add(ok)
+    assert seen == {True, False}
+
+
+# -- conservative geometry ----------------------------------------------------
+@pytest.mark.parametrize("name", ROBOTS + ["panda_collision"])
+def test_certified_geometry_contains_urdf_geometry(name):
+    world = World([(load_robot(name), se3([0, 0, 0]))])
+    geom = CertifiedChecks(world)._geoms[0]
+    urdf = world.arms[0].collision
+    assert geom.ngeoms == urdf.ngeoms
+    probe = coal.Sphere(1e-6)
+    req, hulls = coal.DistanceRequest(), 0
+    for src, dst in zip(urdf.geometryObjects, geom.geometryObjects):
+        assert (src.name, src.parentJoint) == (dst.name, dst.parentJoint)
+        assert src.placement.isApprox(dst.placement)
+        if src.geometry.getObjectType() == coal.OBJECT_TYPE.OT_GEOM:
+            assert conservative_shape(src.geometry) == src.geometry  # primitives are kept
+            assert type(dst.geometry) is type(src.geometry) and dst.geometry == src.geometry
+            continue
+        hulls += 1
+        assert isinstance(dst.geometry, coal.ConvexBase)
+        verts = np.asarray(src.geometry.vertices(), dtype=float)
+        normals = np.asarray(dst.geometry.normals(), dtype=float)
+        offsets = np.asarray(dst.geometry.offsets(), dtype=float).ravel()
+        # Coal's faces are halfspaces n . x + offset <= 0: every mesh vertex is inside every face.
+        assert (verts @ normals.T + offsets <= 1e-9).all()
+        for v in verts[:: max(1, len(verts) // 20)]:
+            res = coal.DistanceResult()
+            d = coal.distance(dst.geometry, coal.Transform3s(), probe,
+                              coal.Transform3s(np.eye(3), v), req, res)
+            assert d <= 1e-6
+    assert hulls == (9 if name == "panda" else 0)
+
+
+def sample_points(obj, rng, n=24) -> np.ndarray:
+    """Points of a geometry, in its parent joint's frame (surface/vertices)."""
+    shape = obj.geometry
+    if isinstance(shape, coal.ConvexBase):
+        local = np.asarray(shape.points(), dtype=float)
+    else:
+        dirs = rng.normal(size=(n, 3))
+        dirs /= np.linalg.norm(dirs, axis=1, keepdims=True)
+        if isinstance(shape, coal.Sphere):
+            local = dirs * shape.radius
+        elif isinstance(shape, coal.Box):
+            local = np.sign(dirs) * shape.halfSide
+        elif isinstance(shape, (coal.Cylinder, coal.Capsule)):
+            r = shape.radius
+            local = np.c_[dirs[:, :2] / np.linalg.norm(dirs[:, :2], axis=1, keepdims=True) * r,
+                          np.sign(dirs[:, 2]) * shape.halfLength]
+            if isinstance(shape, coal.Capsule):
+                local[:, 2] += np.sign(dirs[:, 2]) * r
+        else:
+            raise TypeError(type(shape))
+    return local @ obj.placement.rotation.T + obj.placement.translation
+
+
+@pytest.mark.parametrize("name", ROBOTS)
+def test_displacement_bound_is_conservative(name):
+    rng = np.random.default_rng(11)
+    robot = load_robot(name)
+    world = World([(robot, se3([0.1, -0.2, 0.3], [0, 0, 0.7]))])
+    cc = CertifiedChecks(world).arm(0)
+    model, data = cc.model, cc.model.createData()
+    points = [sample_points(obj, rng) for obj in cc.geom.geometryObjects]
+    tight = 0.0
+    for _ in range(15):
+        q0 = robot.sample_uniform(rng)
+        q1 = robot.sample_uniform(rng)
+        path = np.zeros(len(points))
+        prev = None
+        for t in np.linspace(0.0, 1.0, 101):
+            pin.forwardKinematics(model, data, q0 + t * (q1 - q0))
+            now = [(pts @ data.oMi[obj.parentJoint].rotation.T + data.oMi[obj.parentJoint].translation)
+                   for obj, pts in zip(cc.geom.geometryObjects, points)]
+            if prev is not None:
+                path += [np.linalg.norm(a - b, axis=1).max() for a, b in zip(now, prev)]
+            prev = now
+        bound = cc.geometry_weights @ np.abs(q1 - q0)
+        assert (path <= bound + 1e-9).all()
+        moving = bound > 0
+        tight = max(tight, float((path[moving] / bound[moving]).max()))
+    assert tight > 0.3  # and not vacuous
+
+
+# -- switch --------------------------------------------------------------------
+def test_certified_cbls_plans_a_small_two_arm_problem(panda, tmp_path_factory):
+    from lazymapf.planners import make_planner
+    from lazymapf.problem import PlannerSettings, Problem
+    from lazymapf.roadmap import RoadmapParams, get_roadmap
+
+    roadmap = get_roadmap(panda, RoadmapParams.for_robot(panda, n=300),
+                          cache_dir=tmp_path_factory.mktemp("roadmaps"), progress=False)
+    # Two facing Pandas swap sides over a table: the direct sweeps collide when simultaneous.
+    world = World([(panda, se3([-0.5, 0, 0])), (panda, se3([0.5, 0, 0], [0, 0, np.pi]))],
+                  [make_obstacle("box", se3([0.0, 0.0, -0.03]), size=[2.0, 1.0, 0.04])])
+    a = np.array([1.3, 0.6, 0.0, -1.6, 0.0, 2.2, 0.8])
+    b = np.array([-1.3, 0.6, 0.0, -1.6, 0.0, 2.2, 0.8])
+    problem = Problem(world, [a, a], [b, b])
+    ev = Evaluator(world, certified=True)
+    result = make_planner("cbls", [roadmap, roadmap]).plan(problem, ev, PlannerSettings(time_limit=30.0))
+    assert result.solved, result.status
+    assert ev.counters.edge_evaluations > 0 and ev.counters.pair_checks > 0
+    steps = len(result.paths[0])
+    assert all(len(p) == steps for p in result.paths)
+    for t in range(steps - 1):
+        a0, a1 = result.paths[0][t], result.paths[0][t + 1]
+        b0, b1 = result.paths[1][t], result.paths[1][t + 1]
+        assert ev.motion_valid(0, a0, a1) and ev.motion_valid(1, b0, b1)
+        assert ev.arms_apart(0, a0, a1, 1, b0, b1)
+
+
+SCENE = """
+[[arms]]
+robot = "iiwa14"
+base = [0.0, 0.0, 0.0]
+start = [0.0, 0.5, 0.0, -1.0, 0.0, 0.5, 0.0]
+goal = [0.8, 0.3, 0.2, -1.2, 0.1, 0.6, 0.3]
+
+[planner]
+name = "rrtconnect"
+"""
+
+
+@pytest.mark.parametrize("how", ["flag", "scene", "off"])
+def test_cli_switch_is_reported(how, tmp_path):
+    import json
+
+    from lazymapf.cli import main
+
+    text = SCENE + ("certified = true\n" if how == "scene" else "")
+    (tmp_path / "scene.toml").write_text(text)
+    argv = ["plan", str(tmp_path / "scene.toml"), "--json", str(tmp_path / "out.json"), "-q"]
+    assert main(argv + (["--certified"] if how == "flag" else [])) == 0
+    stats = json.loads((tmp_path / "out.json").read_text())["stats"]
+    assert stats["certified"] is (how != "off")
+
+
+def test_scene_certified_must_be_a_bool(tmp_path, capsys):
+    from lazymapf.cli import main
+
+    (tmp_path / "scene.toml").write_text(SCENE + 'certified = "yes"\n')
+    assert main(["plan", str(tmp_path / "scene.toml"), "-q"]) == 2
+    assert "[planner] .certified" in capsys.readouterr().err
