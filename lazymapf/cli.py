@@ -56,7 +56,8 @@ def _cmd_plan(args: argparse.Namespace) -> int:
         time_limit = args.time_limit if args.time_limit is not None else float(cfg.get("time_limit", 15.0))
         resolution = args.resolution if args.resolution is not None else float(
             cfg.get("resolution", DEFAULT_RESOLUTION))
-        certified = bool(args.certified or cfg.get("certified", False))
+        # Certified by default: a sampled check can miss a graze between samples.
+        certified = args.certified if args.certified is not None else bool(cfg.get("certified", True))
         seed = args.seed if args.seed is not None else int(cfg.get("seed", scene.roadmap.get("seed", 0)))
         if eps < 1 or not eps < float("inf"):
             return _error(f"--eps must be a finite number >= 1, got {eps}")
@@ -173,9 +174,10 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--time-limit", type=float, help="seconds (default 15)")
     p.add_argument("--seed", type=int, help="random seed (roadmap and sampling planners)")
     p.add_argument("--resolution", type=float, help="swept-interpolation step in rad (default 0.05)")
-    p.add_argument("--certified", action="store_true",
+    p.add_argument("--certified", action=argparse.BooleanOptionalAction, default=None,
                    help="certified motion checks: no contact anywhere between samples (conservative "
-                        "advancement on convex-hull/primitive geometry; slower)")
+                        "advancement on convex-hull/primitive geometry; the default). --no-certified "
+                        "checks samples only, as the paper does (faster)")
     p.add_argument("--n", type=int, help="roadmap size (default: the scene's [roadmap] n, else 1000)")
     p.add_argument("--max-ct-nodes", type=int, help="limit on constraint-tree nodes (cbs/cbls)")
     p.add_argument("--focal-w", type=float, help="ECBS-style focal bound for cbs/cbls (>= 1)")

@@ -256,18 +256,23 @@ name = "rrtconnect"
 """
 
 
-@pytest.mark.parametrize("how", ["flag", "scene", "off"])
-def test_cli_switch_is_reported(how, tmp_path):
+@pytest.mark.parametrize("how,expected", [("default", True), ("flag", True), ("scene", True),
+                                          ("no-flag", False), ("scene-off", False),
+                                          ("flag-over-scene-off", True)])
+def test_cli_switch_is_reported(how, expected, tmp_path):
     import json
 
     from lazymapf.cli import main
 
-    text = SCENE + ("certified = true\n" if how == "scene" else "")
+    text = SCENE + {"scene": "certified = true\n", "scene-off": "certified = false\n",
+                    "flag-over-scene-off": "certified = false\n"}.get(how, "")
     (tmp_path / "scene.toml").write_text(text)
     argv = ["plan", str(tmp_path / "scene.toml"), "--json", str(tmp_path / "out.json"), "-q"]
-    assert main(argv + (["--certified"] if how == "flag" else [])) == 0
+    flags = {"flag": ["--certified"], "no-flag": ["--no-certified"],
+             "flag-over-scene-off": ["--certified"]}.get(how, [])
+    assert main(argv + flags) == 0
     stats = json.loads((tmp_path / "out.json").read_text())["stats"]
-    assert stats["certified"] is (how != "off")
+    assert stats["certified"] is expected
 
 
 def test_scene_certified_must_be_a_bool(tmp_path, capsys):
