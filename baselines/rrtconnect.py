@@ -51,7 +51,6 @@ copied into the Plan unchanged.
 from __future__ import annotations
 
 import time
-from dataclasses import asdict
 
 import numpy as np
 
@@ -68,16 +67,10 @@ def ompl_seed(seed: int) -> int:
     return 1 + int(seed) % (2**31 - 1)
 
 
-def _counters(evaluator: Evaluator) -> dict:
-    return asdict(evaluator.counters)
-
-
-def _stats_since(evaluator: Evaluator, before: dict, time_s: float) -> Stats:
-    now = _counters(evaluator)
-    d = {k: now[k] - before[k] for k in now}
-    return Stats(edge_evaluations=d["edge_evaluations"], cache_hits=d["cache_hits"],
-                 config_checks=d["config_checks"], pair_checks=d["pair_checks"],
-                 pair_cache_hits=d["pair_cache_hits"], time_s=time_s)
+def _stats_since(evaluator: Evaluator, before: Stats, time_s: float) -> Stats:
+    stats = evaluator.stats().minus(before)
+    stats.time_s = time_s
+    return stats
 
 
 class RRTConnectPlanner:
@@ -101,7 +94,7 @@ class RRTConnectPlanner:
         dim = int(sum(dofs))
         simplify = bool(settings.options.get("simplify", self.simplify))
         rng_range = settings.options.get("range", self.range)
-        before = _counters(evaluator)
+        before = evaluator.stats()
 
         start = np.concatenate([np.asarray(q, dtype=float).reshape(-1) for q in problem.starts])
         goal = np.concatenate([np.asarray(q, dtype=float).reshape(-1) for q in problem.goals])
@@ -154,7 +147,7 @@ class RRTConnectPlanner:
         cost = float(sum(path_length(p) for p in paths))
         if simplify:
             info["raw_cost"] = float(path_length(raw))
-            info["raw_waypoints"] = int(len(raw))
+            info["raw_waypoints"] = len(raw)
         return Plan(status=Status.SOLVED, planner=self.name, eps=float(settings.eps),
                     paths=paths, cost=cost, time_s=time_s, stats=stats, extra=info)
 

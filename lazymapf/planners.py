@@ -45,11 +45,8 @@ class SingleArmPlanner:
         res = self.search(graph, lambda u, v: evaluator.motion_valid(0, config(u), config(v)),
                           eps=settings.eps, deadline=t0 + settings.time_limit)
         elapsed = time.perf_counter() - t0
-        after = evaluator.stats()
         stats = res.stats
-        stats.edge_evaluations = after.edge_evaluations - before.edge_evaluations
-        stats.cache_hits = after.cache_hits - before.cache_hits
-        stats.config_checks = after.config_checks - before.config_checks
+        stats.add(evaluator.stats().minus(before))
         stats.time_s = elapsed
         paths = [res.configs] if res.solved else []
         cost = path_length(res.configs) if res.solved else float("inf")

@@ -27,7 +27,13 @@ import coal
 import numpy as np
 import pinocchio as pin
 
-from .dynamic import DEFAULT_STEP_TIME, DEFAULT_SWEEP_RESOLUTION, TimedEvaluator, max_speed, trajectory_end
+from .dynamic import (
+    DEFAULT_STEP_TIME,
+    DEFAULT_SWEEP_RESOLUTION,
+    TimedEvaluator,
+    max_speed,
+    trajectory_end,
+)
 from .evaluator import DEFAULT_RESOLUTION
 from .multi.cbs import ConflictBasedSearch
 from .multi.conflicts import padded_configs

@@ -8,7 +8,7 @@ from dataclasses import asdict, dataclass, field
 import numpy as np
 
 
-class Status(str, enum.Enum):
+class Status(enum.StrEnum):
     SOLVED = "solved"
     TIMEOUT = "timeout"
     NO_SOLUTION = "no_solution"
@@ -31,9 +31,13 @@ class Stats:
     pair_cache_hits: int = 0
     time_s: float = 0.0
 
-    def add(self, other: "Stats") -> None:
+    def add(self, other: Stats) -> None:
         for k, v in asdict(other).items():
             setattr(self, k, getattr(self, k) + v)
+
+    def minus(self, earlier: Stats) -> Stats:
+        """The work done since ``earlier`` (a snapshot of the same counters)."""
+        return Stats(**{k: v - getattr(earlier, k) for k, v in asdict(self).items()})
 
     def as_dict(self) -> dict:
         return asdict(self)

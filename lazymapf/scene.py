@@ -155,7 +155,8 @@ def _load_obstacle(table: Any, k: int, base_dir: Path) -> Obstacle:
     if kind not in OBSTACLE_TYPES:
         raise SceneError(f"{_where('obstacles', k, 'type')}: unknown obstacle type {kind!r}; "
                          f"expected one of {', '.join(OBSTACLE_TYPES)}")
-    f = lambda key: _where("obstacles", k, key)  # noqa: E731
+    def f(key: str) -> str:
+        return _where("obstacles", k, key)
     need = {"box": ["size"], "sphere": ["radius"], "cylinder": ["radius", "length"],
             "capsule": ["radius", "length"], "mesh": ["path"]}[kind]
     for key in need:

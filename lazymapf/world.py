@@ -133,7 +133,7 @@ class Arm:
         return f"arm{self.index}/"
 
     @staticmethod
-    def place(robot: Robot, base: pin.SE3, index: int) -> "Arm":
+    def place(robot: Robot, base: pin.SE3, index: int) -> Arm:
         prefix = f"arm{index}/"
         m, c, v = _prefixed(robot, prefix)
         model, collision = pin.appendModel(pin.Model(), m, pin.GeometryModel(), c, 0, base)

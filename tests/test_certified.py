@@ -67,7 +67,8 @@ def grazing_world():
     # touches the arm at qm, kept if the box misses the arm at both ends.
     rng = np.random.default_rng(0)
     rays = [u] + [u + 0.5 * v for v in rng.normal(size=(40, 3))]
-    free = lambda box, q: Evaluator(World([(robot, se3([0, 0, 0]))], [box])).config_valid(0, q)
+    def free(box, q):
+        return Evaluator(World([(robot, se3([0, 0, 0]))], [box])).config_valid(0, q)
     for ray in rays:
         ray = ray / np.linalg.norm(ray)
         for s in np.arange(rho + 0.05, 0.0, -2.5e-4):

@@ -4,8 +4,8 @@ from __future__ import annotations
 
 import base64
 import json
-import re
 import math
+import re
 
 import numpy as np
 import pytest
@@ -176,7 +176,7 @@ def test_html_animates_moving_obstacles(roadmap, tmp_path):
     sim = simulate(sc, 1, [roadmap])
     out = render_html(sc.world, sim.paths, tmp_path / "dyn.html", step_time=sim.step_time)
     text = out.read_text()
-    blobs = re.findall(r'^"([A-Za-z0-9+/=]+)",?$', text, flags=re.M)
+    blobs = re.findall(r'^"([A-Za-z0-9+/=]+)",?$', text, flags=re.MULTILINE)
     animation = umsgpack.unpackb(base64.b64decode(blobs[-1]))
     assert animation["type"] == "set_animation"
     tracks = [clip["path"] for clip in animation["animations"]]

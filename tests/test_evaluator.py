@@ -13,7 +13,6 @@ from lazymapf.world import World, make_obstacle, se3
 from robots import load_robot
 
 
-
 def direct_collides(world: World, i: int, q: np.ndarray) -> bool:
     """Self + obstacle collision by calling coal.collide on every pair: no broadphase."""
     arm = world.arms[i]

@@ -41,7 +41,7 @@ def html_file(world, paths, tmp_path_factory):
 
 
 def _commands(text: str) -> list[dict]:
-    blobs = re.findall(r'^"([A-Za-z0-9+/=]+)",?$', text, re.M)
+    blobs = re.findall(r'^"([A-Za-z0-9+/=]+)",?$', text, re.MULTILINE)
     return [umsgpack.unpackb(base64.b64decode(b)) for b in blobs]
 
 
@@ -51,7 +51,7 @@ def test_file_is_small_offline_and_animated(html_file):
     text = html_file.read_text(encoding="utf-8")
     # nothing that a browser would fetch from the network to show the page
     loads = re.findall(r"""(?:src|href)\s*=\s*["']?\s*(?:https?:)?//|url\(\s*["']?https?:|"""
-                       r"""fetch\(\s*["']https?:|import\s*\(?\s*["']https?:|<link\b""", text, re.I)
+                       r"""fetch\(\s*["']https?:|import\s*\(?\s*["']https?:|<link\b""", text, re.IGNORECASE)
     assert loads == []
     commands = _commands(text)
     anims = [c for c in commands if c["type"] == "set_animation"]

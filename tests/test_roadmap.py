@@ -11,8 +11,18 @@ import pytest
 from scipy.spatial.distance import pdist
 
 from lazymapf.evaluator import Evaluator
-from lazymapf.roadmap import (QueryGraph, Roadmap, RoadmapFileError, RoadmapParams, build_roadmap,
-                              connect, get_roadmap, load_roadmap, save_roadmap, sparse_sampling)
+from lazymapf.roadmap import (
+    QueryGraph,
+    Roadmap,
+    RoadmapFileError,
+    RoadmapParams,
+    build_roadmap,
+    connect,
+    get_roadmap,
+    load_roadmap,
+    save_roadmap,
+    sparse_sampling,
+)
 from lazymapf.roadmap import build as build_mod
 from lazymapf.roadmap import cache as cache_mod
 from lazymapf.roadmap import storage as storage_mod

@@ -16,7 +16,7 @@ from scipy.spatial import cKDTree
 
 from lazymapf.result import Status
 from lazymapf.roadmap.graph import QueryGraph, Roadmap
-from lazymapf.search import SEARCHES, astar, lazysp, leastar
+from lazymapf.search import SEARCHES, astar, leastar
 from lazymapf.search.spacetime import FOREVER, ConstraintSet
 
 # --------------------------------------------------------------------------- toy graphs

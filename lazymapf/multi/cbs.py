@@ -31,14 +31,14 @@ from __future__ import annotations
 import heapq
 import itertools
 import time
+from collections.abc import Callable
 from dataclasses import dataclass
-from typing import Callable
 
 import numpy as np
 
 from ..evaluator import Evaluator
 from ..metric import path_length
-from ..problem import Problem, PlannerSettings
+from ..problem import PlannerSettings, Problem
 from ..result import Plan, SearchResult, Stats, Status
 from ..roadmap.graph import QueryGraph, Roadmap
 from ..search.spacetime import FOREVER, ConstraintSet
@@ -105,12 +105,7 @@ class ConflictBasedSearch:
         except _Timeout:
             status = Status.TIMEOUT
         elapsed = time.perf_counter() - t0
-        after = evaluator.stats()
-        stats.edge_evaluations = after.edge_evaluations - before.edge_evaluations
-        stats.cache_hits = after.cache_hits - before.cache_hits
-        stats.config_checks = after.config_checks - before.config_checks
-        stats.pair_checks = after.pair_checks - before.pair_checks
-        stats.pair_cache_hits = after.pair_cache_hits - before.pair_cache_hits
+        stats.add(evaluator.stats().minus(before))
         stats.time_s = elapsed
         if best is None:
             return Plan(status, self.name, settings.eps, [], float("inf"), elapsed, stats)

@@ -38,7 +38,7 @@ with warnings.catch_warnings():
 
 from ..world import World
 
-__all__ = ["RecordingWindow", "render_html", "render_plan", "ARM_COLORS"]
+__all__ = ["ARM_COLORS", "RecordingWindow", "render_html", "render_plan"]
 
 #: Per-arm colours (0xRRGGBB), cycled when there are more arms.
 ARM_COLORS = (0xD62728, 0x1F5FD6, 0x2CA02C, 0xFF7F0E,
@@ -97,11 +97,11 @@ class RecordingWindow:
 
     def get_scene(self) -> str:
         js = (Path(mg.__file__).parent / "viewer" / "dist" / "main.min.js").read_text("utf-8")
-        blobs = ",\n".join('"%s"' % base64.b64encode(b).decode("ascii") for b in self.commands())
+        blobs = ",\n".join(f'"{base64.b64encode(b).decode("ascii")}"' for b in self.commands())
         target = ""
         if self.camera_target is not None:
-            target = "viewer.controls.target.set(%r, %r, %r); viewer.controls.update();" % tuple(
-                self.camera_target)
+            x, y, z = self.camera_target
+            target = f"viewer.controls.target.set({x!r}, {y!r}, {z!r}); viewer.controls.update();"
         return _PAGE.format(title=_html.escape(self.title), commands=blobs, target=target,
                             mainminjs=js.replace("</script", "<\\/script"))
 
@@ -257,8 +257,7 @@ def _mat(color: int, opacity: float = 1.0) -> mg.MeshPhongMaterial:
 
 
 def _node_name(name: str, prefix: str) -> str:
-    if name.startswith(prefix):
-        name = name[len(prefix):]
+    name = name.removeprefix(prefix)
     return "".join(c if c.isalnum() or c in "-_." else "_" for c in name)
 
 

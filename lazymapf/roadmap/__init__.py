@@ -9,7 +9,16 @@ from .sampling import sparse_sampling
 from .storage import RoadmapFileError, load_roadmap, save_roadmap
 
 __all__ = [
-    "Roadmap", "QueryGraph", "RoadmapParams", "build_roadmap", "connect", "sparse_sampling",
-    "save_roadmap", "load_roadmap", "RoadmapFileError", "get_roadmap", "cache_path",
+    "QueryGraph",
+    "Roadmap",
+    "RoadmapFileError",
+    "RoadmapParams",
+    "build_roadmap",
+    "cache_path",
+    "connect",
     "default_cache_dir",
+    "get_roadmap",
+    "load_roadmap",
+    "save_roadmap",
+    "sparse_sampling",
 ]

@@ -121,8 +121,8 @@ def build_roadmap(robot: Robot, params: RoadmapParams, executor: Executor | None
         "params": params.to_dict(),
         "seed": params.seed,
         "radius": params.radius,
-        "initial_vertices": 0 if init is None else int(len(init)),
-        "candidate_edges": int(len(candidates)),
+        "initial_vertices": 0 if init is None else len(init),
+        "candidate_edges": len(candidates),
         "sampling_time_s": round(t_sample, 3),
         "build_time_s": round(build_time, 3),
     }

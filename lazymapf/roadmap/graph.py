@@ -52,7 +52,7 @@ class Roadmap:
         return cKDTree(self.vertices)
 
     @staticmethod
-    def from_edges(vertices: np.ndarray, edges: np.ndarray, meta: dict | None = None) -> "Roadmap":
+    def from_edges(vertices: np.ndarray, edges: np.ndarray, meta: dict | None = None) -> Roadmap:
         """Build the CSR arrays from an (E, 2) array of undirected edges (u < v)."""
         vertices = np.ascontiguousarray(vertices, dtype=np.float64)
         n = vertices.shape[0]

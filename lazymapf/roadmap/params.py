@@ -70,18 +70,18 @@ class RoadmapParams:
         return asdict(self)
 
     @classmethod
-    def from_dict(cls, d: dict) -> "RoadmapParams":
+    def from_dict(cls, d: dict) -> RoadmapParams:
         return cls(**{f.name: d[f.name] for f in fields(cls) if f.name in d})
 
     def digest(self) -> str:
         """sha256 of the canonical JSON form: the cache key part for the params."""
         return hashlib.sha256(json.dumps(self.to_dict(), sort_keys=True).encode()).hexdigest()
 
-    def replace(self, **changes) -> "RoadmapParams":
+    def replace(self, **changes) -> RoadmapParams:
         return replace(self, **changes)
 
     @classmethod
-    def for_robot(cls, robot: Robot, n: int = 1000, **overrides) -> "RoadmapParams":
+    def for_robot(cls, robot: Robot, n: int = 1000, **overrides) -> RoadmapParams:
         """The project's defaults for ``robot`` at ``n`` vertices.
 
         Base values are the paper's (m_dist, r) for its 7-DoF arm, looked up by

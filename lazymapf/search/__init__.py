@@ -14,8 +14,16 @@ from .astar import astar
 from .lazysp import lazysp
 from .leastar import leastar
 from .protocol import EdgeValid, SearchGraph
-from .spacetime import (FOREVER, Constraint, Constraints, ConstraintSet, Labels, SpaceTime,
-                        spacetime_astar, spacetime_leastar)
+from .spacetime import (
+                        FOREVER,
+                        Constraint,
+                        Constraints,
+                        ConstraintSet,
+                        Labels,
+                        SpaceTime,
+                        spacetime_astar,
+                        spacetime_leastar,
+)
 
 SEARCHES: dict[str, Callable[..., SearchResult]] = {
     "astar": astar,
@@ -24,7 +32,18 @@ SEARCHES: dict[str, Callable[..., SearchResult]] = {
 }
 
 __all__ = [
-    "FOREVER", "ConstraintSet",
-    "SEARCHES", "Constraint", "Constraints", "EdgeValid", "Labels", "SearchGraph", "SpaceTime",
-    "astar", "lazysp", "leastar", "spacetime_astar", "spacetime_leastar",
+                        "FOREVER",
+                        "SEARCHES",
+                        "Constraint",
+                        "ConstraintSet",
+                        "Constraints",
+                        "EdgeValid",
+                        "Labels",
+                        "SearchGraph",
+                        "SpaceTime",
+                        "astar",
+                        "lazysp",
+                        "leastar",
+                        "spacetime_astar",
+                        "spacetime_leastar",
 ]

@@ -79,10 +79,10 @@ class ConstraintSet:
     def __bool__(self) -> bool:
         return bool(self.items) or self.arrive_by is not None
 
-    def with_constraint(self, c: Constraint) -> "ConstraintSet":
+    def with_constraint(self, c: Constraint) -> ConstraintSet:
         return ConstraintSet(self.items | {c}, self.arrive_by)
 
-    def with_deadline(self, t: int) -> "ConstraintSet":
+    def with_deadline(self, t: int) -> ConstraintSet:
         """Also require arrival at the goal, for good, by time ``t``."""
         by = t if self.arrive_by is None else min(self.arrive_by, t)
         return ConstraintSet(self.items, by)
@@ -91,8 +91,17 @@ class ConstraintSet:
 class SpaceTime:
     """The constraints of one query, indexed for the successor rule and goal test."""
 
-    __slots__ = ("n", "goal", "horizon", "goal_from", "arrive_by", "waits", "moves",
-                 "blocked_forever", "wait_cost")
+    __slots__ = (
+        "arrive_by",
+        "blocked_forever",
+        "goal",
+        "goal_from",
+        "horizon",
+        "moves",
+        "n",
+        "wait_cost",
+        "waits",
+    )
 
     def __init__(self, num_vertices: int, goal: int, constraints: Constraints | None = None,
                  wait_cost: float = 0.0):
@@ -216,7 +225,7 @@ class Labels:
     exactly as the plain searches break them on vertex ids.
     """
 
-    __slots__ = ("st", "n", "rec", "status", "front", "closed_from", "closed_labels", "wc")
+    __slots__ = ("closed_from", "closed_labels", "front", "n", "rec", "st", "status", "wc")
 
     def __init__(self, st: SpaceTime, start: int):
         self.st = st
