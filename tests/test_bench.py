@@ -160,3 +160,151 @@ def test_glob_matching_nothing_is_a_suite_error(tmp_path):
     path.write_text("[suite]\nname = 'x'\nplanners = ['astar']\n[[scenes]]\nglob = 'none/*.toml'\n")
     with pytest.raises(SuiteError, match="no file matches"):
         run_suite(load_suite(path), tmp_path / "out", progress=False)
+
+
+CERTIFIED = """
+[suite]
+name = "tiny-certified"
+planners = ["leastar"]
+n = [200]
+eps = [2.0]
+certified = [false, true]
+recheck = true
+time_limit = 20.0
+
+[[scenes]]
+generate = "tabletop"
+robot = "panda"
+boxes = 4
+queries = 2
+seed = 3
+
+[[scenes]]
+generate = "workcell"
+robot = "panda"
+arms = 2
+boxes = 2
+queries = 1
+seed = 5
+planners = ["cbls"]
+"""
+
+
+@pytest.fixture(scope="module")
+def certified_run(cache_dir, tmp_path_factory) -> Path:
+    """The certified tiny suite, swept in-process (a thread pool)."""
+    root = tmp_path_factory.mktemp("certified")
+    (root / "tiny.toml").write_text(CERTIFIED)
+    with ThreadPoolExecutor(2) as pool:
+        run_suite(load_suite(root / "tiny.toml"), root / "out", executor=pool, progress=False)
+    return root / "out"
+
+
+def test_certified_axis_and_recheck(certified_run):
+    rows = _rows(certified_run / "results.csv")
+    assert list(rows[0]) == COLUMNS and COLUMNS[-2:] == ["certified", "recheck_contacts"]
+    assert "certified" in KEY_COLUMNS
+    # leastar on the 2 tabletop queries, cbls (the entry's own planners) on the workcell,
+    # each plain and certified.
+    assert sorted((r["planner"], r["arms"], r["certified"]) for r in rows) == sorted(
+        [("leastar", "1", c) for c in ("false", "true") for _ in range(2)]
+        + [("cbls", "2", c) for c in ("false", "true")])
+    for r in rows:
+        if r["status"] == "solved":
+            assert r["recheck_contacts"].isdigit()
+        else:
+            assert r["recheck_contacts"] == ""
+    certified = [r for r in rows if r["certified"] == "true" and r["status"] == "solved"]
+    assert certified and all(r["recheck_contacts"] == "0" for r in certified)
+
+
+def test_certified_report_labels_and_recheck_table(certified_run, tmp_path):
+    write_report(certified_run / "results.csv", tmp_path, title="tiny")
+    md = (tmp_path / "tables.md").read_text()
+    assert "| leastar | 2 |" in md and "| leastar+cert | 2 |" in md
+    assert "| cbls | 2 |" in md and "| cbls+cert | 2 |" in md
+    assert "| planner | solved | re-checked | rejected |" in md
+    rows = _rows(certified_run / "results.csv")
+    solved = sum(r["status"] == "solved" and r["planner"] == "leastar" and r["certified"] == "true"
+                 for r in rows)
+    assert f"| leastar+cert | {solved} | {solved} | 0 |" in md
+    assert "leastar+cert/leastar time" in md
+
+
+def test_resume_keeps_certified_runs_apart(certified_run, tmp_path):
+    out = tmp_path / "resume"
+    shutil.copytree(certified_run, out)
+    rows = _rows(out / "results.csv")
+    kept = [r for r in rows if not (r["certified"] == "true" and r["planner"] == "leastar")]
+    with open(out / "results.csv", "w", newline="") as fh:
+        w = csv.DictWriter(fh, fieldnames=COLUMNS)
+        w.writeheader()
+        w.writerows(kept)
+    path = certified_run.parent / "tiny.toml"
+    with ThreadPoolExecutor(1) as pool:
+        run_suite(load_suite(path), out, executor=pool, progress=False)
+    after = _rows(out / "results.csv")
+    assert after[:len(kept)] == kept
+    assert sorted((r["planner"], r["certified"]) for r in after[len(kept):]) == \
+        [("leastar", "true")] * 2
+
+
+@pytest.mark.parametrize("field, value, needle", [
+    ("certified", "true", "list of booleans"),
+    ("certified", "[1, 0]", "list of booleans"),
+    ("recheck", "1", "true or false"),
+])
+def test_bad_certified_fields(tmp_path, field, value, needle):
+    path = tmp_path / "s.toml"
+    path.write_text(f"[suite]\nname = 'x'\nplanners = ['astar']\n{field} = {value}\n"
+                    f"[[scenes]]\nglob = '*.toml'\n")
+    with pytest.raises(SuiteError, match=needle):
+        load_suite(path)
+
+
+def test_scene_entry_overrides(tmp_path):
+    path = tmp_path / "s.toml"
+    path.write_text("[suite]\nname = 'x'\nplanners = ['astar']\n"
+                    "[[scenes]]\nglob = '*.toml'\nplanners = ['cbls']\nn = [5000]\neps = [2]\n"
+                    "[[scenes]]\nglob = '*.toml'\nplanners = ['nope']\n")
+    with pytest.raises(SuiteError, match=r"#2 \.planners: unknown planner"):
+        load_suite(path)
+    path.write_text("[suite]\nname = 'x'\nplanners = ['astar']\n"
+                    "[[scenes]]\nglob = '*.toml'\nrobot = 'panda'\n")
+    with pytest.raises(SuiteError, match="a glob entry takes no other field"):
+        load_suite(path)
+
+
+def test_dense_contacts_names_step_fraction_and_pair():
+    import numpy as np
+
+    from lazymapf.validate import PairwiseChecker, dense_contacts
+    from lazymapf.world import World, make_obstacle, se3
+    from robots import load_robot
+
+    robot = load_robot("panda")
+    q0 = robot.neutral
+    world0 = World([(robot, se3([0, 0, 0]))])
+    hand = world0.arms[0].frame_pose(q0, "panda_hand").translation
+    # A box around the hand at q0, and a free configuration away from it.
+    box = make_obstacle("box", se3(hand), size=[0.3, 0.3, 0.3], name="block")
+    world = World([(robot, se3([0, 0, 0]))], [box])
+    checker = PairwiseChecker(world)
+    assert not checker.free(q0)
+    rng = np.random.default_rng(0)
+    for _ in range(200):
+        q1 = rng.uniform(robot.lower, robot.upper)
+        if checker.free(q1):
+            break
+    assert checker.free(q1)
+    path = np.stack([q1, q0, q1])
+    contacts = dense_contacts(world, [path], resolution=0.05)
+    assert contacts
+    assert all(c.step in (0, 1) and 0.0 <= c.fraction <= 1.0 for c in contacts)
+    assert any(c.step == 0 and c.fraction == 1.0 for c in contacts)  # the waypoint q0, once
+    assert not any(c.step == 1 and c.fraction == 0.0 for c in contacts)
+    assert all("block" in c.pair or all(n.startswith("arm0/") for n in c.pair) for c in contacts)
+    assert any("block" in c.pair for c in contacts)
+    # Denser sampling finds at least as many contact samples; a path that stays put has none.
+    assert len(dense_contacts(world, [path], 0.05, factor=8)) >= len(contacts)
+    assert dense_contacts(world, [np.stack([q1, q1])], 0.05) == []

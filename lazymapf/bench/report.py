@@ -6,13 +6,18 @@ evaluations and path length are means over the problems solved by *every*
 row of the table at that N, so all rows are compared on the same problems;
 success rate is over all runs. A planner without roadmap (RRT-Connect) is
 one row, the same in every N column, averaged over its solved seeds.
+
+A planner run with certified motion checks is labelled ``<planner>+cert``
+(e.g. ``cbls+cert``) and sits next to its plain row. When the results
+carry dense re-checks (``recheck_contacts``), each group also gets a table
+of solved answers and of answers the re-check rejects, per planner label.
 """
 
 from __future__ import annotations
 
 import math
 from collections import defaultdict
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 
 from ..planners import needs_roadmap
@@ -26,7 +31,8 @@ RATIOS = (("leastar", "astar", "edge_evaluations", "LEA*/A* edge evaluations"),
           ("cbls", "cbs", "time_s", "CBLS/CBS time"),
           ("cbls", "rrtconnect", "time_s", "CBLS/RRT-Connect time"),
           ("cbls", "rrtconnect", "cost", "CBLS/RRT-Connect path length"))
-Row = tuple[str, float | None]  # (planner, eps); eps None for planners without roadmap
+Row = tuple[str, float | None]  # (planner label, eps); eps None for planners without roadmap
+CERT_SUFFIX = "+cert"
 
 
 @dataclass
@@ -40,10 +46,37 @@ class Table:
     cells: dict[tuple[Row, int], dict[str, float]]
     common: dict[int, int]
     problems: int
+    # label -> (solved answers, re-checked answers, rejected answers); empty without re-checks
+    recheck: dict[str, tuple[int, int, int]] = field(default_factory=dict)
+
+
+def planner_label(r: dict) -> str:
+    """The planner's name, with ``+cert`` when it ran with certified motion checks."""
+    return r["planner"] + (CERT_SUFFIX if r.get("certified") == "true" else "")
+
+
+def _base(label: str) -> str:
+    return label.removesuffix(CERT_SUFFIX)
 
 
 def _row_of(r: dict) -> Row:
-    return (r["planner"], float(r["eps"]) if needs_roadmap(r["planner"]) else None)
+    return (planner_label(r), float(r["eps"]) if needs_roadmap(r["planner"]) else None)
+
+
+def recheck_counts(rs: list[dict]) -> dict[str, tuple[int, int, int]]:
+    """Per planner label: (solved, re-checked, rejected by the re-check); {} when none re-checked."""
+    if not any(r.get("recheck_contacts") not in (None, "") for r in rs):
+        return {}
+    out: dict[str, list[int]] = {}
+    for r in rs:
+        c = out.setdefault(planner_label(r), [0, 0, 0])
+        if r["status"] != "solved":
+            continue
+        c[0] += 1
+        if r.get("recheck_contacts") not in (None, ""):
+            c[1] += 1
+            c[2] += int(r["recheck_contacts"]) > 0
+    return {k: tuple(v) for k, v in out.items()}
 
 
 def _mean(xs: list[float]) -> float:
@@ -61,7 +94,8 @@ def build_tables(results: list[dict]) -> list[Table]:
     for (arms, robots), rs in sorted(groups.items()):
         ns = sorted({int(r["n"]) for r in rs if int(r["n"]) > 0}) or [0]
         rows = sorted({_row_of(r) for r in rs},
-                      key=lambda x: (x[1] is None, order.get(x[0], 9), x[0], x[1] or 0))
+                      key=lambda x: (x[1] is None, order.get(_base(x[0]), 9), _base(x[0]),
+                                     x[1] or 0, x[0]))
         problems = sorted({(r["scene"], r["query"]) for r in rs})
         # runs[(row, n, problem)] -> rows of that cell; planners without roadmap count at every n.
         runs: dict[tuple, list[dict]] = defaultdict(list)
@@ -87,7 +121,8 @@ def build_tables(results: list[dict]) -> list[Table]:
                 cell["runs"] = len(everything)
                 cells[(row, n)] = cell
         label = robots if arms == 1 else f"{arms} x {robots}"
-        tables.append(Table(label, arms, ns, rows, cells, common, len(problems)))
+        tables.append(Table(label, arms, ns, rows, cells, common, len(problems),
+                            recheck_counts(rs)))
     return tables
 
 
@@ -108,13 +143,18 @@ def _row_label(row: Row) -> tuple[str, str]:
 
 
 def ratios(table: Table) -> list[tuple[str, str, dict[int, float]]]:
-    """(label, eps, {n: ratio}) for every RATIOS pair present in the table."""
+    """(label, eps, {n: ratio}) for every RATIOS pair present in the table, among the
+    plain rows and among the certified ones, then certified/plain time per planner."""
     out = []
     eps_values = sorted({e for _, e in table.rows if e is not None})
-    for num, den, metric, label in RATIOS:
-        for e in eps_values:
+    pairs = [(num + sfx, den + sfx, metric, label + (" (certified)" if sfx else ""))
+             for sfx in ("", CERT_SUFFIX) for num, den, metric, label in RATIOS]
+    planners = dict.fromkeys(_base(p) for p, _ in table.rows)
+    pairs += [(p + CERT_SUFFIX, p, "time_s", f"{p}+cert/{p} time") for p in planners]
+    for num, den, metric, label in pairs:
+        for e in eps_values if needs_roadmap(_base(num)) else [None]:
             a = (num, e)
-            b = (den, None) if not needs_roadmap(den) else (den, e)
+            b = (den, None) if not needs_roadmap(_base(den)) else (den, e)
             if a not in table.rows or b not in table.rows:
                 continue
             vals = {}
@@ -122,7 +162,7 @@ def ratios(table: Table) -> list[tuple[str, str, dict[int, float]]]:
                 x = table.cells.get((a, n), {}).get(metric, math.nan)
                 y = table.cells.get((b, n), {}).get(metric, math.nan)
                 vals[n] = x / y if y and not math.isnan(x + y) else math.nan
-            out.append((label, f"{e:g}", vals))
+            out.append((label, "-" if e is None else f"{e:g}", vals))
     return out
 
 
@@ -151,7 +191,22 @@ def markdown(tables: list[Table], title: str = "Benchmark results") -> str:
                 "-" if math.isnan(v[n]) else f"{v[n]:.3f}" for n in t.ns) + " |"
                 for label, e, v in rs]
             lines.append("")
+        if t.recheck:
+            lines += ["Dense re-check (lazymapf.validate: URDF collision meshes at a quarter of "
+                      "the planner's resolution): solved answers and those it rejects (any "
+                      "contact).", "",
+                      "| planner | solved | re-checked | rejected |", "|---|---|---|---|"]
+            labels = sorted(t.recheck, key=lambda x: (order_of(x), x))
+            lines += [f"| {x} | {t.recheck[x][0]} | {t.recheck[x][1]} | {t.recheck[x][2]} |"
+                      for x in labels]
+            lines.append("")
     return "\n".join(lines)
+
+
+def order_of(label: str) -> tuple[int, str]:
+    """Table order of a planner label: the paper's planners first, plain before certified."""
+    order = {"astar": 0, "lazysp": 1, "leastar": 2, "cbs": 3, "cbls": 4}
+    return order.get(_base(label), 9), _base(label)
 
 
 def _slug(s: str) -> str:
@@ -212,11 +267,11 @@ def plot(tables: list[Table], results: list[dict], out_dir: Path) -> list[Path]:
         if r["status"] == ERROR:
             continue
         if needs_roadmap(r["planner"]):
-            label = (f"{r['planner']} N={r['n']}", f"{float(r['eps']):g}")
+            label = (f"{planner_label(r)} N={r['n']}", f"{float(r['eps']):g}")
             by[label][int(r["arms"])].append(float(r["status"] == "solved"))
         else:
             for e in eps_all or [1.0]:
-                by[(r["planner"], f"{e:g}")][int(r["arms"])].append(
+                by[(planner_label(r), f"{e:g}")][int(r["arms"])].append(
                     float(r["status"] == "solved"))
     if by:
         eps_labels = sorted({e for _, e in by}, key=float)

@@ -9,8 +9,16 @@ the parent before dispatching; remote workers must share the cache directory
 ($LAZYMAPF_CACHE) and the output directory's ``scenes/``.
 
 Results are appended to a CSV as they arrive and flushed, one row per run; a
-rerun skips every run whose key (planner, scene, query, n, eps, seed) already
-has a row, so an interrupted sweep resumes where it stopped.
+rerun skips every run whose key (planner, scene, query, n, eps, seed,
+certified) already has a row, so an interrupted sweep resumes where it
+stopped.
+
+``certified`` runs build ``Evaluator(world, resolution, certified=True)``
+(motions proved free by conservative advancement instead of sampled). With
+the suite's ``recheck`` on, every solved plan is re-checked by the
+independent :func:`lazymapf.validate.dense_contacts` (full URDF collision
+meshes, four times the planner's resolution) and ``recheck_contacts`` is
+its number of contact samples (0: clean; empty: unsolved or not rechecked).
 """
 
 from __future__ import annotations
@@ -44,11 +52,13 @@ from ..scenegen import (
     write_scenes,
 )
 from ..search import SEARCHES
+from ..validate import dense_contacts
 from .suite import SceneSpec, Suite, SuiteError
 
 COLUMNS = ["planner", "robots", "arms", "scene", "query", "n", "eps", "seed", "status", "time_s",
-           "cost", "edge_evaluations", "cache_hits", "vertex_expansions", "ct_nodes", "pair_checks"]
-KEY_COLUMNS = ("planner", "scene", "query", "n", "eps", "seed")
+           "cost", "edge_evaluations", "cache_hits", "vertex_expansions", "ct_nodes", "pair_checks",
+           "certified", "recheck_contacts"]
+KEY_COLUMNS = ("planner", "scene", "query", "n", "eps", "seed", "certified")
 TIME_COLUMNS = ("time_s",)
 ERROR = "error"
 
@@ -62,6 +72,10 @@ class Case:
     path: Path
     robots: str
     arms: int
+    planners: tuple[str, ...] | None = None  # per-entry overrides of the suite's lists
+    n: tuple[int, ...] | None = None
+    eps: tuple[float, ...] | None = None
+    seeds: tuple[int, ...] | None = None
 
 
 @dataclass(frozen=True)
@@ -79,20 +93,32 @@ class Run:
     time_limit: float
     resolution: float
     path: str
+    certified: bool = False
+    recheck: bool = False
 
     def key(self) -> tuple[str, ...]:
         return run_key({"planner": self.planner, "scene": self.scene, "query": self.query,
-                        "n": self.n, "eps": self.eps, "seed": self.seed})
+                        "n": self.n, "eps": self.eps, "seed": self.seed,
+                        "certified": self.certified})
 
 
 def _fmt_eps(eps: float | str) -> str:
     return f"{float(eps):g}"
 
 
+def fmt_bool(v: bool | str) -> str:
+    """A boolean as the CSV writes it: ``true`` / ``false``."""
+    if isinstance(v, str):
+        if v not in ("true", "false"):
+            raise ValueError(f"not a CSV boolean: {v!r}")
+        return v
+    return "true" if v else "false"
+
+
 def run_key(row: dict) -> tuple[str, ...]:
     """The identity of a run, from a Run's fields or a CSV row (formatted alike)."""
     return (str(row["planner"]), str(row["scene"]), str(int(row["query"])), str(int(row["n"])),
-            _fmt_eps(row["eps"]), str(int(row["seed"])))
+            _fmt_eps(row["eps"]), str(int(row["seed"])), fmt_bool(row["certified"]))
 
 
 # ---------------------------------------------------------------- scenes
@@ -119,6 +145,10 @@ def _robots_label(scene: Scene) -> str:
     return "+".join(dict.fromkeys(scene.robot_names))
 
 
+def _overrides(spec: SceneSpec) -> dict:
+    return {"planners": spec.planners, "n": spec.n, "eps": spec.eps, "seeds": spec.seeds}
+
+
 def materialise_scenes(suite: Suite, out_dir: Path) -> list[Case]:
     """Every problem of the suite; generated scenes are written to ``out_dir/scenes``.
 
@@ -138,7 +168,8 @@ def materialise_scenes(suite: Suite, out_dir: Path) -> list[Case]:
                     raise SuiteError(str(exc)) from None
                 rel = p.relative_to(suite.base_dir) if p.is_relative_to(suite.base_dir) else p
                 cases.append(Case(str(rel.with_suffix("")), 0, p.resolve(),
-                                  _robots_label(scene), scene.problem.num_arms))
+                                  _robots_label(scene), scene.problem.num_arms,
+                                  **_overrides(spec)))
             continue
         try:
             scenes = generate_scenes(spec)
@@ -146,30 +177,41 @@ def materialise_scenes(suite: Suite, out_dir: Path) -> list[Case]:
             raise SuiteError(f"[[scenes]] #{k + 1} ({spec.id}): {exc}") from None
         header = f"lazymapf bench: {spec.generate} scene {spec.id}, generated with seed {spec.seed}"
         paths = write_scenes(scenes, out_dir / "scenes", spec.id, header=header)
-        cases += [Case(spec.id, q, p.resolve(), _robots_label(s), s.problem.num_arms)
+        cases += [Case(spec.id, q, p.resolve(), _robots_label(s), s.problem.num_arms,
+                       **_overrides(spec))
                   for q, (s, p) in enumerate(zip(scenes, paths))]
     return cases
 
 
 def expand_runs(suite: Suite, cases: list[Case]) -> list[Run]:
-    """planners x problems x (n, eps) for roadmap planners, x seeds for the others.
+    """planners x problems x (n, eps) for roadmap planners, x seeds for the others,
+    each x certified.
 
-    Roadmap planners are deterministic and run once (with the first seed);
-    one-arm searches are skipped on multi-arm scenes.
+    A [[scenes]] entry's own planners / n / eps / seeds replace the suite's
+    for its scenes. Roadmap planners are deterministic and run once (with
+    the first seed); one-arm searches are skipped on multi-arm scenes.
     """
+    def of(c: Case, name: str) -> list:
+        own = getattr(c, name)
+        return list(own) if own is not None else getattr(suite, name)
+
+    planners = dict.fromkeys(p for c in cases for p in of(c, "planners"))
     runs: list[Run] = []
-    for planner in suite.planners:
+    for planner in planners:
         for c in cases:
-            if planner in SEARCHES and c.arms > 1:
+            if planner not in of(c, "planners") or (planner in SEARCHES and c.arms > 1):
                 continue
             common = {"planner": planner, "scene": c.scene, "query": c.query,
                       "robots": c.robots, "arms": c.arms, "time_limit": suite.time_limit,
-                      "resolution": suite.resolution, "path": str(c.path)}
-            if needs_roadmap(planner):
-                runs += [Run(n=n, eps=e, seed=suite.seeds[0], **common)
-                         for n in suite.n for e in suite.eps]
-            else:
-                runs += [Run(n=0, eps=1.0, seed=s, **common) for s in suite.seeds]
+                      "resolution": suite.resolution, "path": str(c.path),
+                      "recheck": suite.recheck}
+            for cert in suite.certified:
+                if needs_roadmap(planner):
+                    runs += [Run(n=n, eps=e, seed=of(c, "seeds")[0], certified=cert, **common)
+                             for n in of(c, "n") for e in of(c, "eps")]
+                else:
+                    runs += [Run(n=0, eps=1.0, seed=s, certified=cert, **common)
+                             for s in of(c, "seeds")]
     return runs
 
 
@@ -198,7 +240,7 @@ def execute(run: Run) -> dict:
     """
     row: dict = {"planner": run.planner, "robots": run.robots, "arms": run.arms,
                  "scene": run.scene, "query": run.query, "n": run.n, "eps": _fmt_eps(run.eps),
-                 "seed": run.seed}
+                 "seed": run.seed, "certified": fmt_bool(run.certified), "recheck_contacts": ""}
     try:
         scene = _read_scene(run.path)
         roadmaps = None
@@ -212,8 +254,12 @@ def execute(run: Run) -> dict:
                 roadmaps.append(loaded[where])
         planner = make_planner(run.planner, roadmaps)
         settings = PlannerSettings(eps=run.eps, time_limit=run.time_limit, seed=run.seed)
-        plan = planner.plan(scene.problem, Evaluator(scene.world, resolution=run.resolution),
-                            settings)
+        evaluator = Evaluator(scene.world, resolution=run.resolution, certified=run.certified)
+        plan = planner.plan(scene.problem, evaluator, settings)
+        if run.recheck and plan.solved:
+            # After planning, outside time_s: the judge's cost, not the planner's.
+            row["recheck_contacts"] = len(dense_contacts(scene.world, plan.paths,
+                                                         run.resolution))
     except Exception as exc:  # noqa: BLE001 -- one broken run must not end a sweep of thousands
         return {**row, "status": ERROR, "message": f"{type(exc).__name__}: {exc}"}
     s = plan.stats
@@ -236,7 +282,9 @@ def read_results(csv_path: Path) -> list[dict]:
             raise SuiteError(f"{csv_path}: not a results file of this harness "
                              f"(columns {reader.fieldnames})")
         # A sweep killed mid-write leaves a short last line; drop it, it reruns.
-        rows = [r for r in reader if r.get("pair_checks") not in (None, "") or r["status"] == ERROR]
+        rows = [r for r in reader if r["status"] == ERROR or (
+            r.get("pair_checks") not in (None, "") and r.get("certified") in ("true", "false")
+            and r.get("recheck_contacts") is not None)]
     return list({run_key(r): r for r in rows}.values())
 
 

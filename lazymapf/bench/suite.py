@@ -9,9 +9,12 @@ eps = [1.0, 2.0]          # heuristic inflations
 seeds = [0, 1, 2]         # for randomized planners; deterministic ones run once
 time_limit = 15.0
 resolution = 0.05
+certified = [false, true] # motion checks: sampled (false) and/or certified (a sweep axis)
+recheck = true            # re-check solved plans densely (lazymapf.validate)
 
 [[scenes]]                # scene files, relative to the suite file
 glob = "../scenes/*.toml"
+planners = ["cbls"]       # optional per-entry planners / n / eps / seeds (default: [suite]'s)
 
 [[scenes]]                # or generated scenes, deterministic per seed
 generate = "tabletop"     # tabletop | workcell | shelf
@@ -36,10 +39,13 @@ from typing import Any
 from ..planners import planner_names
 
 GENERATORS = ("tabletop", "workcell", "shelf")
-_SUITE_KEYS = {"name", "planners", "n", "eps", "seeds", "time_limit", "resolution"}
+_SUITE_KEYS = {"name", "planners", "n", "eps", "seeds", "time_limit", "resolution", "certified",
+               "recheck"}
+# Sweep lists a [[scenes]] entry may override for its own scenes.
+_ENTRY_KEYS = {"planners", "n", "eps", "seeds"}
 _GEN_KEYS = {"generate", "name", "robot", "boxes", "arms", "queries", "seed", "spacing"}
 _DEFAULTS: dict[str, Any] = {"n": [1000], "eps": [1.0], "seeds": [0], "time_limit": 15.0,
-                             "resolution": 0.05}
+                             "resolution": 0.05, "certified": [False], "recheck": False}
 
 
 class SuiteError(ValueError):
@@ -59,6 +65,11 @@ class SceneSpec:
     queries: int = 10
     seed: int = 0
     spacing: float = 0.7
+    # Per-entry overrides of the suite's sweep lists (None: the suite's).
+    planners: tuple[str, ...] | None = None
+    n: tuple[int, ...] | None = None
+    eps: tuple[float, ...] | None = None
+    seeds: tuple[int, ...] | None = None
 
     @property
     def id(self) -> str:
@@ -84,6 +95,8 @@ class Suite:
     resolution: float
     scenes: list[SceneSpec]
     base_dir: Path = field(default_factory=Path.cwd)
+    certified: list[bool] = field(default_factory=lambda: [False])
+    recheck: bool = False
 
 
 def _int_list(v: Any, where: str, minimum: int) -> list[int]:
@@ -99,6 +112,44 @@ def _positive(v: Any, where: str) -> float:
     return float(v)
 
 
+def _planner_list(v: Any, where: str) -> list[str]:
+    known = planner_names()
+    if not isinstance(v, list) or not v:
+        raise SuiteError(f"{where}: expected a non-empty list of planner names")
+    for p in v:
+        if p not in known:
+            raise SuiteError(f"{where}: unknown planner {p!r}; known: {', '.join(known)}")
+    return list(dict.fromkeys(v))
+
+
+def _eps_list(v: Any, where: str) -> list[float]:
+    if not isinstance(v, list) or not v or not all(
+            isinstance(e, (int, float)) and not isinstance(e, bool) and math.isfinite(e) and e >= 1
+            for e in v):
+        raise SuiteError(f"{where}: expected a non-empty list of finite numbers >= 1, got {v!r}")
+    return list(dict.fromkeys(map(float, v)))
+
+
+def _bool_list(v: Any, where: str) -> list[bool]:
+    if not isinstance(v, list) or not v or not all(isinstance(x, bool) for x in v):
+        raise SuiteError(f"{where}: expected a non-empty list of booleans, e.g. [false, true], "
+                         f"got {v!r}")
+    return list(dict.fromkeys(v))
+
+
+def _entry_overrides(entry: dict, where: str) -> dict[str, Any]:
+    kw: dict[str, Any] = {}
+    if "planners" in entry:
+        kw["planners"] = tuple(_planner_list(entry["planners"], f"{where} .planners"))
+    if "n" in entry:
+        kw["n"] = tuple(_int_list(entry["n"], f"{where} .n", 2))
+    if "eps" in entry:
+        kw["eps"] = tuple(_eps_list(entry["eps"], f"{where} .eps"))
+    if "seeds" in entry:
+        kw["seeds"] = tuple(_int_list(entry["seeds"], f"{where} .seeds", 0))
+    return kw
+
+
 def _scene_spec(entry: Any, k: int) -> SceneSpec:
     where = f"[[scenes]] #{k + 1}"
     if not isinstance(entry, dict):
@@ -106,22 +157,24 @@ def _scene_spec(entry: Any, k: int) -> SceneSpec:
     if ("glob" in entry) == ("generate" in entry):
         raise SuiteError(f"{where}: give exactly one of glob = \"dir/*.toml\" or "
                          f"generate = \"{'|'.join(GENERATORS)}\"")
+    overrides = _entry_overrides(entry, where)
     if "glob" in entry:
-        extra = sorted(set(entry) - {"glob"})
+        extra = sorted(set(entry) - {"glob"} - _ENTRY_KEYS)
         if extra:
-            raise SuiteError(f"{where}: a glob entry takes no other field (got {', '.join(extra)})")
+            raise SuiteError(f"{where}: a glob entry takes no other field than "
+                             f"{', '.join(sorted(_ENTRY_KEYS))} (got {', '.join(extra)})")
         if not isinstance(entry["glob"], str):
             raise SuiteError(f"{where} .glob: expected a string")
-        return SceneSpec(glob=entry["glob"])
-    unknown = sorted(set(entry) - _GEN_KEYS)
+        return SceneSpec(glob=entry["glob"], **overrides)
+    unknown = sorted(set(entry) - _GEN_KEYS - _ENTRY_KEYS)
     if unknown:
         raise SuiteError(f"{where}: unknown field(s) {', '.join(unknown)}; "
-                         f"allowed: {', '.join(sorted(_GEN_KEYS))}")
+                         f"allowed: {', '.join(sorted(_GEN_KEYS | _ENTRY_KEYS))}")
     gen = entry["generate"]
     if gen not in GENERATORS:
         raise SuiteError(f"{where} .generate: unknown generator {gen!r}; "
                          f"expected one of {', '.join(GENERATORS)}")
-    kw: dict[str, Any] = {"generate": gen}
+    kw: dict[str, Any] = {"generate": gen, **overrides}
     for key, lo in (("boxes", 0), ("arms", 1), ("queries", 1), ("seed", 0)):
         if key in entry:
             v = entry[key]
@@ -169,27 +222,20 @@ def parse_suite(data: dict, base_dir: Path, quick: bool = False) -> Suite:
     name = cfg.get("name")
     if not isinstance(name, str) or not name:
         raise SuiteError(f"{where} .name: expected a non-empty string")
-    planners = cfg.get("planners")
-    known = planner_names()
-    if not isinstance(planners, list) or not planners:
-        raise SuiteError(f"{where} .planners: expected a non-empty list of planner names")
-    for p in planners:
-        if p not in known:
-            raise SuiteError(f"{where} .planners: unknown planner {p!r}; known: {', '.join(known)}")
-    eps = cfg["eps"]
-    if not isinstance(eps, list) or not eps or not all(
-            isinstance(e, (int, float)) and not isinstance(e, bool) and math.isfinite(e) and e >= 1
-            for e in eps):
-        raise SuiteError(f"{where} .eps: expected a non-empty list of finite numbers >= 1, "
-                         f"got {eps!r}")
+    planners = _planner_list(cfg.get("planners"), f"{where} .planners")
+    eps = _eps_list(cfg["eps"], f"{where} .eps")
+    certified = _bool_list(cfg["certified"], f"{where} .certified")
+    if not isinstance(cfg["recheck"], bool):
+        raise SuiteError(f"{where} .recheck: expected true or false, got {cfg['recheck']!r}")
     if not isinstance(scenes_raw, list) or not scenes_raw:
         raise SuiteError("[[scenes]]: a suite needs at least one [[scenes]] entry")
-    return Suite(name=name, planners=list(dict.fromkeys(planners)),
-                 n=_int_list(cfg["n"], f"{where} .n", 2), eps=list(dict.fromkeys(map(float, eps))),
+    return Suite(name=name, planners=planners,
+                 n=_int_list(cfg["n"], f"{where} .n", 2), eps=eps,
                  seeds=_int_list(cfg["seeds"], f"{where} .seeds", 0),
                  time_limit=_positive(cfg["time_limit"], f"{where} .time_limit"),
                  resolution=_positive(cfg["resolution"], f"{where} .resolution"),
-                 scenes=[_scene_spec(e, k) for k, e in enumerate(scenes_raw)], base_dir=base_dir)
+                 scenes=[_scene_spec(e, k) for k, e in enumerate(scenes_raw)], base_dir=base_dir,
+                 certified=certified, recheck=cfg["recheck"])
 
 
 def load_suite(path: str | Path, quick: bool = False) -> Suite:
