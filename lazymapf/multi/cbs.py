@@ -42,7 +42,7 @@ from ..problem import PlannerSettings, Problem
 from ..result import Plan, SearchResult, Stats, Status
 from ..roadmap.graph import QueryGraph, Roadmap
 from ..search.spacetime import FOREVER, ConstraintSet
-from .conflicts import Conflict, all_conflicts, first_conflict, padded, padded_configs
+from .conflicts import Conflict, OutOfTime, all_conflicts, first_conflict, padded, padded_configs
 
 LowLevel = Callable[..., SearchResult]
 ExternalConflicts = Callable[[int, list, np.ndarray], list]
@@ -58,10 +58,6 @@ class CTNode:
 
     def configs(self) -> list[np.ndarray]:
         return [r.configs for r in self.results]
-
-
-class _Timeout(Exception):
-    pass
 
 
 class ConflictBasedSearch:
@@ -96,13 +92,13 @@ class ConflictBasedSearch:
             stats.vertex_expansions += res.stats.vertex_expansions
             stats.queue_operations += res.stats.queue_operations
             if res.status is Status.TIMEOUT:
-                raise _Timeout
+                raise OutOfTime
             return res
 
         status, best = Status.NO_SOLUTION, None
         try:
             status, best = self._search(problem, evaluator, settings, solve, stats, focal_w, deadline)
-        except _Timeout:
+        except OutOfTime:
             status = Status.TIMEOUT
         elapsed = time.perf_counter() - t0
         stats.add(evaluator.stats().minus(before))
@@ -138,12 +134,12 @@ class ConflictBasedSearch:
         root = CTNode(tuple([empty] * n), tuple(root_results), sum(r.cost for r in root_results))
         tie = itertools.count()
         if focal_w:
-            root.conflicts = len(all_conflicts(evaluator, root.configs()))
+            root.conflicts = len(all_conflicts(evaluator, root.configs(), deadline))
         open_list: list[tuple[float, int, CTNode]] = [(root.cost, next(tie), root)]
         max_nodes = settings.max_ct_nodes
         while open_list:
             if time.perf_counter() > deadline:
-                raise _Timeout
+                raise OutOfTime
             node = self._pop(open_list, focal_w)
             stats.ct_nodes += 1
             if self.external_conflicts is not None:
@@ -152,17 +148,17 @@ class ConflictBasedSearch:
                     child = self._child(node, changes, solve)
                     if child is not None:
                         if focal_w:
-                            child.conflicts = len(all_conflicts(evaluator, child.configs()))
+                            child.conflicts = len(all_conflicts(evaluator, child.configs(), deadline))
                         heapq.heappush(open_list, (child.cost, next(tie), child))
                     continue
-            conflict = first_conflict(evaluator, node.configs())
+            conflict = first_conflict(evaluator, node.configs(), deadline)
             if conflict is None:
                 return Status.SOLVED, node
             if max_nodes is not None and stats.ct_nodes >= max_nodes:
                 return Status.TIMEOUT, None
             for child in self._split(node, conflict, solve):
                 if focal_w:
-                    child.conflicts = len(all_conflicts(evaluator, child.configs()))
+                    child.conflicts = len(all_conflicts(evaluator, child.configs(), deadline))
                 heapq.heappush(open_list, (child.cost, next(tie), child))
         return Status.NO_SOLUTION, None
 

@@ -8,12 +8,22 @@ conflict is the special case of two waits.
 
 from __future__ import annotations
 
+import time
 from dataclasses import dataclass
 from itertools import combinations
 
 import numpy as np
 
 from ..evaluator import Evaluator
+
+
+class OutOfTime(Exception):
+    """The planning deadline passed in the middle of a conflict check."""
+
+
+def _check(deadline: float | None) -> None:
+    if deadline is not None and time.perf_counter() > deadline:
+        raise OutOfTime
 
 
 @dataclass(frozen=True)
@@ -53,19 +63,26 @@ def step_conflicts(evaluator: Evaluator, paths: list[np.ndarray], t: int) -> lis
     return out
 
 
-def first_conflict(evaluator: Evaluator, paths: list[np.ndarray]) -> Conflict | None:
-    """The earliest conflict in time (pairs in index order within a step), or None."""
+def first_conflict(evaluator: Evaluator, paths: list[np.ndarray],
+                   deadline: float | None = None) -> Conflict | None:
+    """The earliest conflict in time (pairs in index order within a step), or None.
+
+    Raises OutOfTime once ``deadline`` (a perf_counter value) has passed.
+    """
     steps = horizon(paths)
     for t in range(max(steps - 1, 1)):
+        _check(deadline)
         found = step_conflicts(evaluator, paths, t)
         if found:
             return found[0]
     return None
 
 
-def all_conflicts(evaluator: Evaluator, paths: list[np.ndarray]) -> list[Conflict]:
-    """Every conflicting (step, pair), earliest first."""
+def all_conflicts(evaluator: Evaluator, paths: list[np.ndarray],
+                  deadline: float | None = None) -> list[Conflict]:
+    """Every conflicting (step, pair), earliest first (OutOfTime past ``deadline``)."""
     out: list[Conflict] = []
     for t in range(max(horizon(paths) - 1, 1)):
+        _check(deadline)
         out.extend(step_conflicts(evaluator, paths, t))
     return out
