@@ -141,7 +141,7 @@ def _kind(model: pin.Model, j: int) -> str:
 
 
 def displacement_weights(model: pin.Model, geom: pin.GeometryModel) -> np.ndarray:
-    """Matrix W (ngeoms x nq): a point of geometry g moves by at most W[g] . |dq|.
+    """Matrix W (ngeoms x nq): a point of geometry g moves by at most ``W[g] . |dq|``.
 
     For revolute joint j upstream of g's joint k: ``W[g, j]`` is the chain
     length from j's origin to the farthest point of g, i.e. the sum of the

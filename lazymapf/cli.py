@@ -93,7 +93,8 @@ def _cmd_plan(args: argparse.Namespace) -> int:
         if args.simplify:
             options["simplify"] = True
         settings = PlannerSettings(eps=eps, time_limit=time_limit, seed=seed,
-                                   max_ct_nodes=args.max_ct_nodes, options=options)
+                                   max_ct_nodes=args.max_ct_nodes or cfg.get("max_ct_nodes"),
+                                   options=options)
         evaluator = Evaluator(scene.world, resolution=resolution, certified=certified)
         plan = planner.plan(scene.problem, evaluator, settings)
     except (SceneError, RobotLoadError, PlannerError, RoadmapFileError) as exc:

@@ -228,6 +228,10 @@ def _load_settings(data: dict) -> tuple[dict, dict]:
     for key in ("eps", "time_limit", "resolution", "step_time", "focal_w"):
         if key in planner:
             _number(planner[key], _where("planner", None, key), positive=True)
+    if "max_ct_nodes" in planner:
+        _number(planner["max_ct_nodes"], "[planner] .max_ct_nodes", positive=True, integer=True)
+    if "simplify" in planner and not isinstance(planner["simplify"], bool):
+        raise SceneError(f"[planner] .simplify: expected true or false, got {planner['simplify']!r}")
     if "certified" in planner and not isinstance(planner["certified"], bool):
         raise SceneError(f"[planner] .certified: expected true or false, got {planner['certified']!r}")
     if "wait_cost" in planner and _number(planner["wait_cost"], "[planner] .wait_cost") < 0:

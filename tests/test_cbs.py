@@ -6,8 +6,8 @@ import time
 
 import numpy as np
 import pytest
-
 from independent import assert_dense_valid, assert_plan_shape
+
 from lazymapf.evaluator import Evaluator
 from lazymapf.multi.conflicts import first_conflict
 from lazymapf.planners import make_planner
