@@ -50,7 +50,8 @@ class CollisionChecker:
         self.manager = (pin.BroadPhaseManager_DynamicAABBTreeCollisionManager(model, geom, self.gdata)
                         if self.num_pairs else None)
         self.threads = max(1, int(threads))
-        self._pool = None
+        self._pool = (pin.BroadPhaseManagerPool_DynamicAABBTreeCollisionManager(model, geom, self.threads)
+                      if self.num_pairs else None)
 
     def collides(self, q: np.ndarray) -> bool:
         if self.manager is None:
@@ -62,11 +63,8 @@ class CollisionChecker:
 
         Returns (any collision, configurations checked).
         """
-        if self.manager is None:
-            return False, len(samples)
         if self._pool is None:
-            self._pool = pin.BroadPhaseManagerPool_DynamicAABBTreeCollisionManager(
-                self.model, self.geom, self.threads)
+            return False, len(samples)
         hit = pin.computeCollisionsInParallel(self.threads, self._pool,
                                               np.asfortranarray(samples.T), True, True)
         idx = np.flatnonzero(hit)
@@ -129,6 +127,18 @@ class Evaluator:
         self._arm = [self._arm_checker(arm, obstacles, threads) for arm in world.arms]
         self._pairs: dict[tuple[int, int], CollisionChecker] = {}
         self._composite: CollisionChecker | None = None
+        # Checkers come with the world, so that a planner's time counts checks,
+        # not set-up (a few ms per arm pair, ~40 ms for five arms' composite).
+        if world.num_arms > 1:
+            for i, k in combinations(range(world.num_arms), 2):
+                self._pair_checker(i, k)
+            self._composite_checker()
+        if self.certified:
+            cert = self._certified_checks()
+            for i in range(world.num_arms):
+                cert.arm(i)
+            for i, k in combinations(range(world.num_arms), 2):
+                cert.pair(i, k)
 
     # -- building ---------------------------------------------------------
     @staticmethod

@@ -41,11 +41,15 @@ def get_roadmap(robot: Robot, params: RoadmapParams, cache_dir: str | os.PathLik
     A refused cache file (corrupted, other robot or params) is logged and replaced.
     """
     path = cache_path(robot, params, cache_dir)
+    rm = None
     if path.exists():
         try:
-            return load_roadmap(path, expect_identity=robot.identity, expect_params=params)
+            rm = load_roadmap(path, expect_identity=robot.identity, expect_params=params)
         except RoadmapFileError as exc:
             log.warning("%s; rebuilding", exc)
-    rm = build_roadmap(robot, params, executor=executor, progress=progress)
-    save_roadmap(rm, path)
+    if rm is None:
+        rm = build_roadmap(robot, params, executor=executor, progress=progress)
+        save_roadmap(rm, path)
+    # The nearest-neighbour tree comes with the roadmap, not with the first query.
+    _ = rm.kdtree
     return rm

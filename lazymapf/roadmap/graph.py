@@ -89,6 +89,7 @@ class QueryGraph:
         self.roadmap = roadmap
         self.radius = float(radius if radius is not None else roadmap.radius)
         self.k_fallback = k_fallback
+        self._heuristics: dict[tuple[int, float], np.ndarray] = {}
         n = roadmap.num_vertices
         self._extra_configs: list[np.ndarray] = []
         self._extra_adj: dict[int, tuple[np.ndarray, np.ndarray]] = {}
@@ -171,5 +172,13 @@ class QueryGraph:
         return np.concatenate([ids, extra[0]]), np.concatenate([lens, extra[1]])
 
     def heuristic(self, goal: int, eps: float = 1.0) -> np.ndarray:
-        """eps * L1 distance from every vertex to ``goal``, computed once per query."""
-        return eps * l1_to(self.all_configs, self.config(goal))
+        """eps * L1 distance from every vertex to ``goal``, computed once per query.
+
+        Cached: CBS asks for it again in every constraint-tree node. Read only.
+        """
+        key = (goal, float(eps))
+        h = self._heuristics.get(key)
+        if h is None:
+            h = self._heuristics[key] = eps * l1_to(self.all_configs, self.config(goal))
+            h.setflags(write=False)
+        return h
