@@ -8,11 +8,10 @@ from __future__ import annotations
 import argparse
 import json
 import logging
-import os
 import sys
-import tempfile
 from pathlib import Path
 
+from .atomic import write_text_atomic
 from .bench.commands import add_bench_commands
 from .roadmap.commands import add_roadmap_commands
 
@@ -26,17 +25,7 @@ def _error(message: str) -> int:
 
 def write_json_atomic(path: str | Path, payload: dict) -> None:
     """Write JSON through a temp file and a rename, so readers never see half a file."""
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
-    try:
-        with os.fdopen(fd, "w", encoding="utf-8") as fh:
-            json.dump(payload, fh, indent=2)
-            fh.write("\n")
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
+    write_text_atomic(path, json.dumps(payload, indent=2) + "\n")
 
 
 def _cmd_plan(args: argparse.Namespace) -> int:

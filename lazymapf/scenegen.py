@@ -15,6 +15,7 @@ import numpy as np
 
 from robots import load_robot
 
+from .atomic import write_text_atomic
 from .scene import Scene, SceneError, parse_scene
 from .world import Obstacle, make_obstacle, se3
 
@@ -169,6 +170,6 @@ def write_scenes(scenes: list[Scene], directory: Path, stem: str, extra: dict | 
     out = []
     for k, sc in enumerate(scenes):
         p = directory / f"{stem}_q{k:02d}.toml"
-        p.write_text(scene_to_toml(sc, extra, header))
+        write_text_atomic(p, scene_to_toml(sc, extra, header))
         out.append(p)
     return out

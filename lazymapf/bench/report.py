@@ -20,6 +20,7 @@ from collections import defaultdict
 from dataclasses import dataclass, field
 from pathlib import Path
 
+from ..atomic import write_text_atomic
 from ..planners import needs_roadmap
 from .runner import ERROR, read_results
 
@@ -301,5 +302,5 @@ def write_report(csv_path: str | Path, out_dir: str | Path | None = None,
     results = read_results(csv_path)
     tables = build_tables(results)
     md = out_dir / "tables.md"
-    md.write_text(markdown(tables, title) + "\n", encoding="utf-8")
+    write_text_atomic(md, markdown(tables, title) + "\n")
     return [md, *plot(tables, results, out_dir)]

@@ -36,6 +36,7 @@ with warnings.catch_warnings():
     from meshcat.servers.tree import SceneTree, find_node, walk
     from meshcat.visualizer import Visualizer
 
+from ..atomic import write_text_atomic
 from ..world import World
 
 __all__ = ["ARM_COLORS", "RecordingWindow", "render_html", "render_plan"]
@@ -425,7 +426,7 @@ def render_html(world: World, paths: list[np.ndarray], out_path, *, geometry: st
 
     out = Path(out_path)
     out.parent.mkdir(parents=True, exist_ok=True)
-    out.write_text(vis.static_html(), encoding="utf-8")
+    write_text_atomic(out, vis.static_html())
     return out
 
 

@@ -5,12 +5,12 @@ from __future__ import annotations
 import hashlib
 import json
 import os
-import tempfile
 import zipfile
 from pathlib import Path
 
 import numpy as np
 
+from ..atomic import atomic_open
 from .graph import Roadmap
 from .params import RoadmapParams
 
@@ -47,16 +47,8 @@ def save_roadmap(roadmap: Roadmap, path: str | os.PathLike) -> Path:
               for name, dt in _ARRAYS.items()}
     header = {"format": FORMAT, "format_version": FORMAT_VERSION, "meta": roadmap.meta,
               "checksum": _checksum(arrays, roadmap.meta)}
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
-    try:
-        with os.fdopen(fd, "wb") as f:
-            np.savez(f, header=np.array(json.dumps(header, sort_keys=True)), **arrays)
-            f.flush()
-            os.fsync(f.fileno())
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
+    with atomic_open(path, binary=True) as f:
+        np.savez(f, header=np.array(json.dumps(header, sort_keys=True)), **arrays)
     return path
 
 
