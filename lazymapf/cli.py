@@ -11,8 +11,8 @@ import logging
 import sys
 from pathlib import Path
 
-from .atomic import write_text_atomic
 from .bench.commands import add_bench_commands
+from .files import write_text_atomic
 from .roadmap.commands import add_roadmap_commands
 
 EXIT_SOLVED, EXIT_UNSOLVED, EXIT_INPUT = 0, 1, 2

@@ -11,7 +11,7 @@ counted apart from real evaluations.
 from __future__ import annotations
 
 import time
-from dataclasses import dataclass
+from dataclasses import replace
 from itertools import combinations
 
 import numpy as np
@@ -89,16 +89,6 @@ def _key(q: np.ndarray) -> bytes:
     return np.ascontiguousarray(q, dtype=np.float64).tobytes()
 
 
-@dataclass
-class Counters:
-    edge_evaluations: int = 0
-    cache_hits: int = 0
-    config_checks: int = 0
-    pair_checks: int = 0
-    pair_cache_hits: int = 0
-    check_time_s: float = 0.0
-
-
 class Evaluator:
     """Collision answers for one world.
 
@@ -120,7 +110,8 @@ class Evaluator:
         self._certified = None
         self.resolution = float(resolution)
         self.cache_enabled = cache
-        self.counters = Counters()
+        # Real work only: time_s is the time spent in collision checks.
+        self.counters = Stats()
         self._motion_cache: dict[tuple, bool] = {}
         self._pair_cache: dict[tuple, bool] = {}
         obstacles = world.obstacle_objects()
@@ -192,7 +183,7 @@ class Evaluator:
         t0 = time.perf_counter()
         self.counters.config_checks += 1
         ok = not self._arm[i].collides(np.asarray(q, dtype=float))
-        self.counters.check_time_s += time.perf_counter() - t0
+        self.counters.time_s += time.perf_counter() - t0
         return ok
 
     def collision_report(self, i: int, q: np.ndarray) -> list[tuple[str, str]]:
@@ -218,7 +209,7 @@ class Evaluator:
             hit, checked = self._arm[i].first_collision(samples)
             ok = not hit
         self.counters.config_checks += checked
-        self.counters.check_time_s += time.perf_counter() - t0
+        self.counters.time_s += time.perf_counter() - t0
         if key is not None:
             self._motion_cache[key] = ok
         return ok
@@ -255,7 +246,7 @@ class Evaluator:
             hit, checked = self._pair_checker(i, k).first_collision(np.hstack([si, sk]))
             ok = not hit
         self.counters.config_checks += checked
-        self.counters.check_time_s += time.perf_counter() - t0
+        self.counters.time_s += time.perf_counter() - t0
         if key is not None:
             self._pair_cache[key] = ok
         return ok
@@ -270,7 +261,7 @@ class Evaluator:
         t0 = time.perf_counter()
         self.counters.config_checks += 1
         ok = not self._composite_checker().collides(np.asarray(q, dtype=float))
-        self.counters.check_time_s += time.perf_counter() - t0
+        self.counters.time_s += time.perf_counter() - t0
         return ok
 
     def composite_motion_valid(self, q0: np.ndarray, q1: np.ndarray) -> bool:
@@ -288,16 +279,13 @@ class Evaluator:
             hit, checked = self._composite_checker().first_collision(samples)
             ok = not hit
         self.counters.config_checks += checked
-        self.counters.check_time_s += time.perf_counter() - t0
+        self.counters.time_s += time.perf_counter() - t0
         return ok
 
     # -- bookkeeping ------------------------------------------------------
     def stats(self) -> Stats:
-        """Counters as a Stats (time is the time spent in collision checks)."""
-        c = self.counters
-        return Stats(edge_evaluations=c.edge_evaluations, cache_hits=c.cache_hits,
-                     config_checks=c.config_checks, pair_checks=c.pair_checks,
-                     pair_cache_hits=c.pair_cache_hits)
+        """A snapshot of the counters (``time_s``: time spent in collision checks)."""
+        return replace(self.counters)
 
     def clear_cache(self) -> None:
         self._motion_cache.clear()

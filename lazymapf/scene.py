@@ -8,7 +8,6 @@ panda has 7 joints``.
 from __future__ import annotations
 
 import math
-import tomllib
 from dataclasses import dataclass, field
 from itertools import combinations
 from pathlib import Path
@@ -19,6 +18,7 @@ import numpy as np
 from robots import RobotLoadError, RobotSpec, load_robot
 
 from .evaluator import DEFAULT_RESOLUTION, Evaluator
+from .files import read_toml
 from .problem import Problem
 from .world import Obstacle, World, make_obstacle, se3
 
@@ -286,14 +286,7 @@ def check_endpoints(scene: Scene, resolution: float = DEFAULT_RESOLUTION) -> Non
 def load_scene(path: str | Path, check: bool = True) -> Scene:
     """Load and validate a TOML scene file; raises SceneError with one clear message."""
     path = Path(path)
-    if not path.is_file():
-        raise SceneError(f"{path}: scene file not found")
-    try:
-        data = tomllib.loads(path.read_text(encoding="utf-8"))
-    except tomllib.TOMLDecodeError as exc:
-        raise SceneError(f"{path}: not valid TOML: {exc}") from None
-    except UnicodeDecodeError:
-        raise SceneError(f"{path}: not a text (UTF-8) file") from None
+    data = read_toml(path, SceneError, "scene file")
     try:
         return parse_scene(data, base_dir=path.parent, source=path, check=check)
     except SceneError as exc:

@@ -15,7 +15,7 @@ import numpy as np
 
 from robots import load_robot
 
-from .atomic import write_text_atomic
+from .files import write_text_atomic
 from .scene import Scene, SceneError, parse_scene
 from .world import Obstacle, make_obstacle, se3
 

@@ -20,7 +20,7 @@ from collections import defaultdict
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from ..atomic import write_text_atomic
+from ..files import write_text_atomic
 from ..planners import needs_roadmap
 from .runner import ERROR, read_results
 

@@ -31,11 +31,11 @@ n = [1000]
 from __future__ import annotations
 
 import math
-import tomllib
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+from ..files import read_toml
 from ..planners import planner_names
 
 GENERATORS = ("tabletop", "workcell", "shelf")
@@ -241,14 +241,7 @@ def parse_suite(data: dict, base_dir: Path, quick: bool = False) -> Suite:
 def load_suite(path: str | Path, quick: bool = False) -> Suite:
     """Load and validate a suite file; raises SuiteError with one clear message."""
     path = Path(path)
-    if not path.is_file():
-        raise SuiteError(f"{path}: suite file not found")
-    try:
-        data = tomllib.loads(path.read_text(encoding="utf-8"))
-    except tomllib.TOMLDecodeError as exc:
-        raise SuiteError(f"{path}: not valid TOML: {exc}") from None
-    except UnicodeDecodeError:
-        raise SuiteError(f"{path}: not a text (UTF-8) file") from None
+    data = read_toml(path, SuiteError, "suite file")
     try:
         return parse_suite(data, path.parent.resolve(), quick)
     except SuiteError as exc:

@@ -36,7 +36,7 @@ with warnings.catch_warnings():
     from meshcat.servers.tree import SceneTree, find_node, walk
     from meshcat.visualizer import Visualizer
 
-from ..atomic import write_text_atomic
+from ..files import write_text_atomic
 from ..world import World
 
 __all__ = ["ARM_COLORS", "RecordingWindow", "render_html", "render_plan"]

@@ -10,7 +10,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ..atomic import atomic_open
+from ..files import atomic_open
 from .graph import Roadmap
 from .params import RoadmapParams
 

@@ -1,8 +1,13 @@
-"""Atomic file writes: readers see the old file or the new one, never half of one."""
+"""Reading and writing the library's files.
+
+Writes are atomic: readers see the old file or the new one, never half of one.
+TOML input is read with one clear error for a missing, unreadable or invalid file.
+"""
 
 from __future__ import annotations
 
 import os
+import tomllib
 import uuid
 from collections.abc import Iterator
 from contextlib import contextmanager
@@ -38,3 +43,16 @@ def write_text_atomic(path: str | os.PathLike, text: str) -> Path:
     with atomic_open(path) as fh:
         fh.write(text)
     return Path(path)
+
+
+def read_toml(path: str | os.PathLike, error: type[Exception], what: str = "file") -> dict:
+    """Parse a TOML file; any problem is one ``error`` naming the file."""
+    path = Path(path)
+    if not path.is_file():
+        raise error(f"{path}: {what} not found")
+    try:
+        return tomllib.loads(path.read_text(encoding="utf-8"))
+    except tomllib.TOMLDecodeError as exc:
+        raise error(f"{path}: not valid TOML: {exc}") from None
+    except UnicodeDecodeError:
+        raise error(f"{path}: not a text (UTF-8) file") from None
