@@ -90,9 +90,10 @@ class Plan:
             "eps": float(self.eps),
             "time_s": float(self.time_s),
             "cost": float(self.cost) if np.isfinite(self.cost) else None,
+            # An unsolved plan still names every arm, with an empty path.
             "arms": [
-                {"robot": name, "path": np.asarray(p, dtype=float).tolist()}
-                for name, p in zip(robot_names, self.paths)
+                {"robot": name, "path": np.asarray(p, dtype=float).tolist() if p is not None else []}
+                for name, p in zip(robot_names, list(self.paths) + [None] * len(robot_names))
             ],
             "stats": self.stats.as_dict(),
         }

@@ -76,3 +76,16 @@ def test_demo_scene_loads():
     scene = load_scene(DEMO)
     assert scene.robot_names == ["panda", "panda", "panda"]
     assert len(scene.world.obstacles) >= 4
+
+
+def test_unsolved_plan_json_names_every_arm(tmp_path, monkeypatch):
+    import json
+
+    monkeypatch.setenv("LAZYMAPF_CACHE", str(tmp_path / "cache"))
+    # An impossible time limit: status timeout, exit 1, every arm listed with an empty path.
+    out = tmp_path / "out.json"
+    code = main(["plan", str(DEMO), "--time-limit", "1e-6", "--n", "150", "--json", str(out), "-q"])
+    payload = json.loads(out.read_text())
+    assert code == 1 and payload["status"] == "timeout"
+    assert [a["robot"] for a in payload["arms"]] == ["panda"] * 3
+    assert all(a["path"] == [] for a in payload["arms"]) and payload["cost"] is None
