@@ -344,3 +344,21 @@ def test_commands_errors(tmp_path, capsys):
     assert _run(["roadmap", "info", str(bad)]) == 2
     err = capsys.readouterr().err
     assert "bad.npz" in err and err.count("\n") == 1
+
+
+def test_command_densify_keeps_the_coarse_vertices(tmp_path, capsys):
+    coarse, fine = tmp_path / "coarse.npz", tmp_path / "fine.npz"
+    assert _run(["roadmap", "build", "--robot", "panda", "--n", "40", "--out", str(coarse),
+                 "--no-progress"]) == 0
+    assert _run(["roadmap", "build", "--robot", "panda", "--n", "80", "--densify", str(coarse),
+                 "--out", str(fine), "--no-progress"]) == 0
+    a, b = load_roadmap(coarse), load_roadmap(fine)
+    assert b.num_vertices > a.num_vertices
+    assert b.vertices[:a.num_vertices].tobytes() == a.vertices.tobytes()
+    capsys.readouterr()
+    # Without --out, or onto a roadmap that is already as large: one clear error.
+    assert _run(["roadmap", "build", "--robot", "panda", "--n", "80", "--densify", str(coarse)]) == 2
+    assert "--densify needs --out" in capsys.readouterr().err
+    assert _run(["roadmap", "build", "--robot", "panda", "--n", "40", "--densify", str(fine),
+                 "--out", str(tmp_path / "x.npz")]) == 2
+    assert "already has" in capsys.readouterr().err

@@ -27,6 +27,9 @@ def add_roadmap_commands(subparsers: argparse._SubParsersAction) -> argparse.Arg
     build = sub.add_parser("build", help="build a roadmap (into the cache unless --out is given)")
     _add_param_options(build, robot_required=True)
     build.add_argument("--out", metavar="FILE", help="write here instead of the cache")
+    build.add_argument("--densify", metavar="FILE",
+                       help="keep every vertex of this roadmap and add vertices at the (smaller) "
+                            "m_dist of --n, as the paper grows N = 1000 -> 5000 -> ...; needs --out")
     build.add_argument("--no-progress", action="store_true", help="no progress bars")
     build.set_defaults(func=_guarded(_cmd_build))
 
@@ -65,7 +68,16 @@ def _params(robot, args: argparse.Namespace) -> RoadmapParams:
 def _cmd_build(args: argparse.Namespace) -> int:
     robot = load_robot(args.robot)
     params = _params(robot, args)
-    rm = build_roadmap(robot, params, progress=not args.no_progress)
+    initial = None
+    if args.densify:
+        if not args.out:
+            # The cache holds roadmaps sampled from scratch; a densified one is a different graph.
+            raise ValueError("--densify needs --out FILE")
+        initial = load_roadmap(args.densify, expect_identity=robot.identity)
+        if initial.num_vertices >= params.n:
+            raise ValueError(f"--densify: {args.densify} already has {initial.num_vertices} "
+                             f"vertices, --n asks for {params.n}")
+    rm = build_roadmap(robot, params, progress=not args.no_progress, initial=initial)
     path = save_roadmap(rm, args.out if args.out else cache_path(robot, params))
     _print_info(rm, path)
     return 0
