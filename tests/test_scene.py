@@ -89,3 +89,9 @@ def test_unsolved_plan_json_names_every_arm(tmp_path, monkeypatch):
     assert code == 1 and payload["status"] == "timeout"
     assert [a["robot"] for a in payload["arms"]] == ["panda"] * 3
     assert all(a["path"] == [] for a in payload["arms"]) and payload["cost"] is None
+
+
+def test_bundled_moving_obstacle_scene_loads():
+    scene = load_scene(DEMO.parent / "crossing_box.toml")
+    assert scene.robot_names == ["panda"] * 3
+    assert any(getattr(ob, "trajectory", None) is not None for ob in scene.world.obstacles)
