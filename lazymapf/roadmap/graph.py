@@ -89,7 +89,7 @@ class QueryGraph:
         self.roadmap = roadmap
         self.radius = float(radius if radius is not None else roadmap.radius)
         self.k_fallback = k_fallback
-        self._heuristics: dict[tuple[int, float], np.ndarray] = {}
+        self._heuristics: dict[tuple[int, float], list[float]] = {}
         n = roadmap.num_vertices
         self._extra_configs: list[np.ndarray] = []
         self._extra_adj: dict[int, tuple[np.ndarray, np.ndarray]] = {}
@@ -171,14 +171,14 @@ class QueryGraph:
             return ids, lens
         return np.concatenate([ids, extra[0]]), np.concatenate([lens, extra[1]])
 
-    def heuristic(self, goal: int, eps: float = 1.0) -> np.ndarray:
-        """eps * L1 distance from every vertex to ``goal``, computed once per query.
+    def heuristic(self, goal: int, eps: float = 1.0) -> list[float]:
+        """eps * L1 distance from every vertex to ``goal``, as a list (the searches
+        index it per step; list indexing is several times faster than numpy's).
 
-        Cached: CBS asks for it again in every constraint-tree node. Read only.
+        Cached: CBS asks for it again in every constraint-tree node. Do not modify.
         """
         key = (goal, float(eps))
         h = self._heuristics.get(key)
         if h is None:
-            h = self._heuristics[key] = eps * l1_to(self.all_configs, self.config(goal))
-            h.setflags(write=False)
+            h = self._heuristics[key] = (eps * l1_to(self.all_configs, self.config(goal))).tolist()
         return h

@@ -39,7 +39,7 @@ def astar_core(graph: SearchGraph, valid: EdgeValid, eps: float,
     st = SpaceTime(graph.num_vertices, goal, constraints, wait_cost)
     labels = Labels(st, start)
     n = st.n
-    h = graph.heuristic(goal, eps).tolist()
+    h = graph.heuristic(goal, eps)
     clock = Deadline(deadline)
     rec, status_of, closed_from = labels.rec, labels.status, labels.closed_from
     # Ties on f go to the larger g (deeper, closer to the goal), then the

@@ -30,7 +30,7 @@ def leastar(graph: SearchGraph, valid: EdgeValid, eps: float = 1.0,
     st = SpaceTime(graph.num_vertices, goal, constraints, wait_cost)
     labels = Labels(st, start)
     n = st.n
-    h = graph.heuristic(goal, eps).tolist()
+    h = graph.heuristic(goal, eps)
     clock = Deadline(deadline)
     heap: list[tuple] = []
     pushes = pops = expansions = 0

@@ -9,7 +9,7 @@ only keep one run from asking the same question twice.
 from __future__ import annotations
 
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from typing import Protocol
 
 import numpy as np
@@ -34,8 +34,8 @@ class SearchGraph(Protocol):
         """Neighbour ids and the L1 lengths of the edges to them."""
         ...
 
-    def heuristic(self, goal: int, eps: float = 1.0) -> np.ndarray:
-        """``eps`` times the L1 distance from every vertex to ``goal``."""
+    def heuristic(self, goal: int, eps: float = 1.0) -> Sequence[float]:
+        """``eps`` times the L1 distance from every vertex to ``goal`` (indexed by vertex)."""
         ...
 
     def config(self, v: int) -> np.ndarray: ...
