@@ -43,13 +43,13 @@ from __future__ import annotations
 
 import math
 import time
-from dataclasses import dataclass
 
 import numpy as np
 import pinocchio as pin
 
 from .evaluator import DEFAULT_RESOLUTION, Evaluator
 from .interpolation import bisection_order, num_segments
+from .result import Stats
 from .world import Arm, Obstacle, World
 
 DEFAULT_STEP_TIME = 0.2
@@ -102,14 +102,6 @@ class MovingChecker:
         return bool(pin.computeCollisions(self.model, self.data, self.geom, self.gdata, q, True))
 
 
-@dataclass
-class TimedCounters:
-    evaluations: int = 0
-    cache_hits: int = 0
-    config_checks: int = 0
-    check_time_s: float = 0.0
-
-
 class TimedEvaluator(Evaluator):
     """An Evaluator that also answers time-dependent questions about moving obstacles.
 
@@ -132,7 +124,8 @@ class TimedEvaluator(Evaluator):
         self.sweep_resolution = float(sweep_resolution)
         self.origin_step = 0
         self.moving = world.moving_obstacles
-        self.timed = TimedCounters()
+        # Moving-obstacle checks, counted apart from the static ones.
+        self.timed = Stats()
         self._timed_cache: dict[tuple, bool] = {}
         self._moving_checkers: dict[int, MovingChecker] = {}
         vmax = max((max_speed(ob) for ob in self.moving), default=0.0)
@@ -170,7 +163,7 @@ class TimedEvaluator(Evaluator):
                 self.timed.cache_hits += 1
                 return hit
         t0 = time.perf_counter()
-        self.timed.evaluations += 1
+        self.timed.edge_evaluations += 1
         q0, q1 = np.asarray(q0, float), np.asarray(q1, float)
         dq = q1 - q0
         n = max(num_segments(float(np.abs(dq).max(initial=0.0)), self.resolution), self._obstacle_segments)
@@ -184,7 +177,7 @@ class TimedEvaluator(Evaluator):
             if checker.collides(q0 + frac * dq, [p[k] for p in positions]):
                 ok = False
                 break
-        self.timed.check_time_s += time.perf_counter() - t0
+        self.timed.time_s += time.perf_counter() - t0
         if key is not None:
             self._timed_cache[key] = ok
         return ok

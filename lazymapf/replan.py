@@ -179,8 +179,8 @@ def simulate(scene: Scene, horizon_steps: int, roadmaps: list | None = None, *, 
     reached = all(np.array_equal(p[-1], g) for p, g in zip(paths, goals))
     s = ev.stats()
     stats = {"edge_evaluations": s.edge_evaluations, "cache_hits": s.cache_hits,
-             "pair_checks": s.pair_checks, "timed_evaluations": ev.timed.evaluations,
-             "timed_cache_hits": ev.timed.cache_hits, "timed_check_time_s": ev.timed.check_time_s}
+             "pair_checks": s.pair_checks, "timed_evaluations": ev.timed.edge_evaluations,
+             "timed_cache_hits": ev.timed.cache_hits, "timed_check_time_s": ev.timed.time_s}
     return Simulation(horizon_steps, step_time, reached, k, arrival, replans, failures, plan_times,
                       contacts, paths, stats=stats)
 
