@@ -41,9 +41,8 @@ class SingleArmPlanner:
         t0 = time.perf_counter()
         before = evaluator.stats()
         graph = QueryGraph(self.roadmap, [problem.starts[0], problem.goals[0]])
-        config = graph.config
-        res = self.search(graph, lambda u, v: evaluator.motion_valid(0, config(u), config(v)),
-                          eps=settings.eps, deadline=t0 + settings.time_limit)
+        res = self.search(graph, graph.edge_validity(evaluator, 0), eps=settings.eps,
+                          deadline=t0 + settings.time_limit)
         elapsed = time.perf_counter() - t0
         stats = res.stats
         stats.add(evaluator.stats().minus(before))

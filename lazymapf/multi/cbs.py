@@ -83,7 +83,7 @@ class ConflictBasedSearch:
         wait_cost = float(settings.options.get("wait_cost", DEFAULT_WAIT_COST))
         graphs = [QueryGraph(rm, [s, g]) for rm, s, g in
                   zip(self.roadmaps, problem.starts, problem.goals)]
-        valid = [self._validity(evaluator, i, g) for i, g in enumerate(graphs)]
+        valid = [g.edge_validity(evaluator, i) for i, g in enumerate(graphs)]
 
         def solve(i: int, constraints: ConstraintSet) -> SearchResult:
             res = self.low_level(graphs[i], valid[i], eps=settings.eps,
@@ -113,14 +113,6 @@ class ConflictBasedSearch:
         if focal_w:
             extra["focal_w"] = focal_w
         return Plan(Status.SOLVED, self.name, settings.eps, paths, cost, elapsed, stats, extra)
-
-    @staticmethod
-    def _validity(evaluator: Evaluator, i: int, graph: QueryGraph) -> Callable[[int, int], bool]:
-        config = graph.config
-
-        def valid(u: int, v: int) -> bool:
-            return evaluator.motion_valid(i, config(u), config(v))
-        return valid
 
     def _search(self, problem, evaluator, settings, solve, stats, focal_w, deadline):
         n = problem.num_arms

@@ -2,13 +2,18 @@
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from functools import cached_property
+from typing import TYPE_CHECKING
 
 import numpy as np
 from scipy.spatial import cKDTree
 
 from ..metric import l1_to
+
+if TYPE_CHECKING:
+    from ..evaluator import Evaluator
 
 
 @dataclass(eq=False)
@@ -170,6 +175,15 @@ class QueryGraph:
         if extra is None:
             return ids, lens
         return np.concatenate([ids, extra[0]]), np.concatenate([lens, extra[1]])
+
+    def edge_validity(self, evaluator: Evaluator, arm: int) -> Callable[[int, int], bool]:
+        """``valid(u, v)`` for the searches: arm ``arm``'s motion between two of
+        this graph's vertices, answered (and counted, and cached) by ``evaluator``."""
+        config = self.config
+
+        def valid(u: int, v: int) -> bool:
+            return evaluator.motion_valid(arm, config(u), config(v))
+        return valid
 
     def heuristic(self, goal: int, eps: float = 1.0) -> list[float]:
         """eps * L1 distance from every vertex to ``goal``, as a list (the searches
