@@ -7,7 +7,7 @@ from heapq import heappop, heappush
 
 from ..result import SearchResult, Stats, Status
 from .protocol import Deadline, EdgeMemo, EdgeValid, SearchGraph
-from .spacetime import NEVER, OPEN, Constraints, Labels, SpaceTime
+from .spacetime import NEVER, OPEN, Constraints, Labels
 
 
 def astar(graph: SearchGraph, valid: EdgeValid, eps: float = 1.0,
@@ -36,8 +36,8 @@ def astar_core(graph: SearchGraph, valid: EdgeValid, eps: float,
     a free "not known to be invalid" predicate.
     """
     start, goal = graph.start, graph.goal
-    st = SpaceTime(graph.num_vertices, goal, constraints, wait_cost)
-    labels = Labels(st, start)
+    labels = Labels.for_query(graph, constraints, wait_cost)
+    st = labels.st
     n = st.n
     h = graph.heuristic(goal, eps)
     clock = Deadline(deadline)

@@ -7,7 +7,7 @@ import time
 from ..result import SearchResult, Stats, Status
 from .astar import astar_core
 from .protocol import Deadline, EdgeValid, SearchGraph
-from .spacetime import Labels, SpaceTime
+from .spacetime import Labels
 
 
 def lazysp(graph: SearchGraph, valid: EdgeValid, eps: float = 1.0,
@@ -23,7 +23,7 @@ def lazysp(graph: SearchGraph, valid: EdgeValid, eps: float = 1.0,
     clock = Deadline(deadline)
     known: dict[tuple[int, int], bool] = {}  # unordered pair -> validity
     # Only for reporting a failed run: no labels to read a path from.
-    empty = Labels(SpaceTime(graph.num_vertices, graph.goal), graph.start)
+    empty = Labels.for_query(graph)
 
     def not_known_invalid(u: int, v: int) -> bool:
         return known.get((u, v) if u < v else (v, u), True)

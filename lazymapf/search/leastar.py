@@ -7,7 +7,7 @@ from heapq import heappop, heappush
 
 from ..result import SearchResult, Stats, Status
 from .protocol import Deadline, EdgeMemo, EdgeValid, SearchGraph
-from .spacetime import DEAD, Constraints, Labels, SpaceTime
+from .spacetime import DEAD, Constraints, Labels
 
 
 def leastar(graph: SearchGraph, valid: EdgeValid, eps: float = 1.0,
@@ -26,9 +26,9 @@ def leastar(graph: SearchGraph, valid: EdgeValid, eps: float = 1.0,
     t0 = time.perf_counter()
     stats = Stats()
     valid = EdgeMemo(valid)
-    start, goal = graph.start, graph.goal
-    st = SpaceTime(graph.num_vertices, goal, constraints, wait_cost)
-    labels = Labels(st, start)
+    goal = graph.goal
+    labels = Labels.for_query(graph, constraints, wait_cost)
+    st = labels.st
     n = st.n
     h = graph.heuristic(goal, eps)
     clock = Deadline(deadline)

@@ -227,6 +227,12 @@ class Labels:
 
     __slots__ = ("closed_from", "closed_labels", "front", "n", "rec", "st", "status", "wc")
 
+    @classmethod
+    def for_query(cls, graph: SearchGraph, constraints: Constraints | None = None,
+                  wait_cost: float = 0.0) -> Labels:
+        """Empty labels for a search from ``graph.start`` to ``graph.goal``."""
+        return cls(SpaceTime(graph.num_vertices, graph.goal, constraints, wait_cost), graph.start)
+
     def __init__(self, st: SpaceTime, start: int):
         self.st = st
         self.n = st.n
