@@ -87,6 +87,7 @@ class RRTConnectPlanner:
 
     # ------------------------------------------------------------------
     def plan(self, problem: Problem, evaluator: Evaluator, settings: PlannerSettings) -> Plan:
+        evaluator.prepare(composite=True)
         t0 = time.perf_counter()
         deadline = t0 + float(settings.time_limit)
         world = problem.world

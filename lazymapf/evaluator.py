@@ -118,18 +118,28 @@ class Evaluator:
         self._arm = [self._arm_checker(arm, obstacles, threads) for arm in world.arms]
         self._pairs: dict[tuple[int, int], CollisionChecker] = {}
         self._composite: CollisionChecker | None = None
-        # Checkers come with the world, so that a planner's time counts checks,
-        # not set-up (a few ms per arm pair, ~40 ms for five arms' composite).
-        if world.num_arms > 1:
-            for i, k in combinations(range(world.num_arms), 2):
-                self._pair_checker(i, k)
-            self._composite_checker()
         if self.certified:
             cert = self._certified_checks()
             for i in range(world.num_arms):
                 cert.arm(i)
-            for i, k in combinations(range(world.num_arms), 2):
-                cert.pair(i, k)
+
+    def prepare(self, pairs: bool = False, composite: bool = False) -> None:
+        """Build the arm-pair or composite checkers now (idempotent).
+
+        Planners call this before starting their clock, so that their time
+        counts checks, not set-up (a few ms per arm pair, ~40 ms for five arms'
+        composite); anything not prepared is built on first use.
+        """
+        cert = self._certified_checks() if self.certified else None
+        if pairs:
+            for i, k in combinations(range(self.world.num_arms), 2):
+                self._pair_checker(i, k)
+                if cert is not None:
+                    cert.pair(i, k)
+        if composite:
+            self._composite_checker()
+            if cert is not None:
+                cert.composite()
 
     # -- building ---------------------------------------------------------
     @staticmethod

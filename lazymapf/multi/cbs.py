@@ -75,6 +75,7 @@ class ConflictBasedSearch:
         self.external_conflicts = external_conflicts
 
     def plan(self, problem: Problem, evaluator: Evaluator, settings: PlannerSettings) -> Plan:
+        evaluator.prepare(pairs=True)
         t0 = time.perf_counter()
         deadline = t0 + settings.time_limit
         before = evaluator.stats()
