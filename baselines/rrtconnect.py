@@ -74,7 +74,7 @@ class RRTConnectSettings(PlannerSettings):
 
     simplify: bool = setting(False, boolean, "simplify the path with OMPL's PathSimplifier")
     range: float | None = setting(None, optional(positive),
-                                  "maximum extension length (default: OMPL's)")
+                                  "maximum extension length (none: OMPL's, 20% of the space's extent)")
 
 
 class RRTConnectPlanner(Planner):

@@ -6,16 +6,15 @@ Exit status: 0 solved; 1 no solution (timeout or exhausted); 2 input rejected.
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import json
 import logging
 import sys
 from pathlib import Path
 
 from .bench.commands import add_bench_commands
-from .completion import FALLBACKS
 from .files import write_text_atomic
 from .roadmap.commands import add_roadmap_commands
-from .roadmap.params import DEFAULT_N
 
 EXIT_SOLVED, EXIT_UNSOLVED, EXIT_INPUT = 0, 1, 2
 
@@ -114,14 +113,63 @@ def write_json_atomic(path: str | Path, payload: dict) -> None:
     write_text_atomic(path, json.dumps(payload, indent=2) + "\n")
 
 
-# Planner settings the command line sets, by flag (lazymapf.settings checks them).
-SETTING_FLAGS = ("eps", "time_limit", "seed", "resolution", "certified", "n", "max_ct_nodes",
-                 "focal_w", "wait_cost", "high_level", "prioritized", "prioritized_ct_nodes",
-                 "prioritized_after", "simplify", "range", "fallback", "shortcut",
-                 "velocity_scale", "acceleration_scale")
-
-
+# The settings ``lazymapf simulate`` takes (it replans with cbls or cbs).
 SIMULATE_FLAGS = ("eps", "time_limit", "resolution", "certified", "n")
+
+
+def planner_settings() -> dict[str, tuple[dataclasses.Field, tuple[str, ...]]]:
+    """Every setting of every registered planner, in declaration order: its field and the
+    planners that take it. The command line's planner flags are made from these, so their
+    help states the defaults :func:`lazymapf.plan` uses."""
+    from .planners import planner_class, planner_names
+
+    found: dict[str, tuple[dataclasses.Field, list[str]]] = {}
+    names = planner_names()
+    for name in names:
+        for f in dataclasses.fields(planner_class(name).settings_type):
+            found.setdefault(f.name, (f, []))[1].append(name)
+    return {k: (f, tuple(users) if len(users) < len(names) else ()) for k, (f, users) in found.items()}
+
+
+def _default_text(name: str, f: dataclasses.Field) -> str:
+    from .settings import ROADMAP_KEYS
+
+    value = f.default
+    shown = {True: "on", False: "off", None: "none"}.get(value, value) \
+        if isinstance(value, (bool, type(None))) else f"{value:g}" if isinstance(value, float) \
+        else str(value)
+    if name in ROADMAP_KEYS:
+        return f"default: the scene's [roadmap] {name}, else {shown}"
+    return f"default {shown}"
+
+
+def add_setting_flags(parser: argparse.ArgumentParser,
+                      names: tuple[str, ...] | None = None) -> tuple[str, ...]:
+    """Add a flag for each planner setting (all of them, or ``names``); returns the names.
+    With every setting, each flag's help names the planners it applies to.
+
+    A flag not given is None, so the scene's value (or the default) stands; the
+    settings classes check the values (:mod:`lazymapf.settings`)."""
+    settings = planner_settings()
+    chosen = tuple(settings) if names is None else tuple(names)
+    for name in chosen:
+        f, users = settings[name]
+        kind = str(f.type)
+        text = f.metadata.get("doc", name)
+        if users and names is None:
+            text += f" [{', '.join(users)}]"
+        text = (text + f" ({_default_text(name, f)})").replace("%", "%%")
+        kwargs: dict = {"help": text, "default": None}
+        if kind == "bool":
+            kwargs["action"] = argparse.BooleanOptionalAction
+        elif f.metadata.get("choices"):
+            kwargs["choices"] = f.metadata["choices"]
+        elif "float" in kind:
+            kwargs["type"] = float
+        elif "int" in kind:
+            kwargs["type"] = int
+        parser.add_argument(flag(name), **kwargs)
+    return chosen
 
 
 def flag(setting: str) -> str:
@@ -139,7 +187,7 @@ def _cmd_plan(args: argparse.Namespace) -> int:
     from .settings import SettingsError
 
     # A flag not given is None, so the scene's value (or the default) stands.
-    overrides = {k: getattr(args, k) for k in SETTING_FLAGS}
+    overrides = {k: getattr(args, k) for k in args.setting_names}
     try:
         check_options(args)
         session = Session(args.scene, progress=not args.quiet, untrusted=args.untrusted)
@@ -283,7 +331,7 @@ def _cmd_simulate(args: argparse.Namespace) -> int:
 
     if args.horizon < 0:
         return _error(f"--horizon must be >= 0 steps, got {args.horizon}")
-    overrides = {k: getattr(args, k) for k in SIMULATE_FLAGS}
+    overrides = {k: getattr(args, k) for k in args.setting_names}
     try:
         check_options(args)
         session = Session(load_scene(args.scene, untrusted=args.untrusted), progress=not args.quiet)
@@ -327,47 +375,16 @@ def build_parser() -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="lazymapf", description="Fast multi-manipulator motion planning (CBLS).")
     parser.add_argument("--version", action="version", version=f"lazymapf {__version__}")
     sub = parser.add_subparsers(dest="command", required=True)
-    p = sub.add_parser("plan", help="plan a scene file and report the result")
+    p = sub.add_parser("plan", help="plan a scene file and report the result",
+                       description="Plan a scene file. Planner flags override the scene's "
+                                   "[planner] table; the defaults shown are lazymapf.plan's. "
+                                   "Flags marked [...] apply only to those planners.")
     p.add_argument("scene", help="scene file (TOML)")
-    p.add_argument("--planner", help="cbls | cbs | leastar | astar | lazysp | rrtconnect")
-    p.add_argument("--eps", type=float, help="heuristic inflation (>= 1)")
-    p.add_argument("--time-limit", type=float, help="seconds (default 15)")
-    p.add_argument("--seed", type=int, help="random seed (roadmap and sampling planners)")
-    p.add_argument("--resolution", type=float, help="swept-interpolation step in rad (default 0.05)")
-    p.add_argument("--certified", action=argparse.BooleanOptionalAction, default=None,
-                   help="certified motion checks: no contact anywhere between samples (conservative "
-                        "advancement on convex-hull/primitive geometry; the default). --no-certified "
-                        "checks samples only, as the paper does (faster)")
-    p.add_argument("--n", type=int, help=f"roadmap size (default: the scene's [roadmap] n, else {DEFAULT_N})")
-    p.add_argument("--max-ct-nodes", type=int, help="limit on constraint-tree nodes (cbs/cbls)")
-    p.add_argument("--focal-w", type=float, help="ECBS-style focal bound for cbs/cbls (>= 1)")
-    p.add_argument("--high-level", help="cbs/cbls constraint-tree search: incremental (default), "
-                                        "plain (the paper's) or bypass")
-    p.add_argument("--prioritized", action=argparse.BooleanOptionalAction, default=None,
-                   help="cbs/cbls: try prioritized planning when the constraint tree grows past "
-                        "a bound (default on; --no-prioritized: every answer at eps 1 optimal)")
-    p.add_argument("--prioritized-ct-nodes", type=int,
-                   help="cbs/cbls: CT nodes after which prioritized planning is tried (default 50)")
-    p.add_argument("--prioritized-after", type=float,
-                   help="cbs/cbls: share of the time limit after which prioritized planning is tried "
-                        "(default 0.2)")
-    p.add_argument("--wait-cost", type=float,
-                   help="cbs/cbls: search cost per step waited (default 1.0; reported cost keeps waits free)")
-    p.add_argument("--simplify", action=argparse.BooleanOptionalAction, default=None,
-                   help="rrtconnect: simplify the path with OMPL's PathSimplifier (default off)")
-    p.add_argument("--range", type=float,
-                   help="rrtconnect: maximum extension length (default: OMPL's, 20%% of the extent)")
-    p.add_argument("--fallback", choices=FALLBACKS,
-                   help="roadmap planners: how an arm's query graph grows when its roadmap does not "
-                        "connect start and goal (default rrtconnect; off: answer no_solution)")
-    p.add_argument("--shortcut", action=argparse.BooleanOptionalAction, default=None,
-                   help="shorten the solved plan by coordinated shortcutting (the default); "
-                        "--no-shortcut returns the planner's raw path, as the paper reports it")
-    p.add_argument("--velocity-scale", type=float,
-                   help="factor in (0, 1] on the joint velocity limits of the trajectory (default 1)")
-    p.add_argument("--acceleration-scale", type=float,
-                   help="factor in (0, 1] on the joint acceleration limits of the trajectory "
-                        "(default 1)")
+    from .planners import planner_names
+
+    p.add_argument("--planner", help=f"{' | '.join(planner_names())} (default: the scene's "
+                                     f"[planner] name, else cbls)")
+    p.set_defaults(setting_names=add_setting_flags(p))
     p.add_argument("--json", help="write the result as JSON here")
     p.add_argument("--csv", help="write the timed trajectory here: one row per sample, time "
                                  "then every arm's joints (unsolved: the header only)")
@@ -381,14 +398,9 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--horizon", type=int, required=True,
                    help="steps of the obstacles' trajectories the planner sees (0: static planning)")
     s.add_argument("--planner", help="cbls (default) | cbs: a planner that replans around moving obstacles")
-    s.add_argument("--eps", type=float, help="heuristic inflation (>= 1)")
-    s.add_argument("--time-limit", type=float, help="seconds per plan (default 15)")
     s.add_argument("--step-time", type=float, help="seconds per roadmap step (default: [planner] step_time, else 0.2)")
     s.add_argument("--max-steps", type=int, help="stop after this many steps")
-    s.add_argument("--resolution", type=float, help="swept-interpolation step in rad (default 0.05)")
-    s.add_argument("--certified", action=argparse.BooleanOptionalAction, default=None,
-                   help="certified motion checks (the default); --no-certified checks samples only")
-    s.add_argument("--n", type=int, help=f"roadmap size (default: the scene's [roadmap] n, else {DEFAULT_N})")
+    s.set_defaults(setting_names=add_setting_flags(s, SIMULATE_FLAGS))
     s.add_argument("--json", help="write the simulation report as JSON here")
     s.add_argument("--html", help="write a meshcat animation of the executed motion here")
     s.add_argument("-q", "--quiet", action="store_true", help="no progress or summary output")

@@ -34,7 +34,7 @@ from .result import Plan
 from .roadmap import RoadmapParams, get_roadmap
 from .roadmap.graph import Roadmap
 from .scene import PLANNER_EXTRA_KEYS, Scene, check_endpoints, load_scene
-from .settings import PlannerSettings, SearchSettings, SettingsError, resolve_settings
+from .settings import ROADMAP_KEYS, PlannerSettings, SearchSettings, SettingsError, resolve_settings
 
 DEFAULT_PLANNER = "cbls"
 
@@ -98,7 +98,7 @@ class Session:
         cls = planner_class(name)
         cls.check_arms(self.problem.num_arms)  # before any roadmap is loaded
         roadmap = self.scene.roadmap
-        fallbacks = {k: roadmap[k] for k in ("n", "seed") if k in roadmap}
+        fallbacks = {k: roadmap[k] for k in ROADMAP_KEYS if k in roadmap}
         try:
             settings = resolve_settings(
                 cls.settings_type, name,

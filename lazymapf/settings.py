@@ -27,13 +27,15 @@ from dataclasses import dataclass, field, fields
 from typing import Any
 
 from . import limits
-from .completion import fallback_method
+from .completion import FALLBACKS, fallback_method
 from .evaluator import DEFAULT_RESOLUTION
 from .roadmap.params import DEFAULT_N
 
 DEFAULT_TIME_LIMIT = 15.0
 DEFAULT_WAIT_COST = 1.0
 HIGH_LEVELS = ("plain", "incremental", "bypass")
+# Settings a scene's [roadmap] table supplies when its [planner] table does not.
+ROADMAP_KEYS = ("n", "seed")
 
 
 class SettingsError(ValueError):
@@ -121,9 +123,11 @@ def optional(check: Callable[[Any], Any]) -> Callable[[Any], Any]:
     return lambda value: None if value is None else check(value)
 
 
-def setting(default: Any, check: Callable[[Any], Any], doc: str) -> Any:
-    """A settings field: its default, its check and one line of documentation."""
-    return field(default=default, metadata={"check": check, "doc": doc})
+def setting(default: Any, check: Callable[[Any], Any], doc: str,
+            choices: tuple[str, ...] | None = None) -> Any:
+    """A settings field: its default, its check, one line of documentation and, for a
+    choice among names, the names (the command line offers them)."""
+    return field(default=default, metadata={"check": check, "doc": doc, "choices": choices})
 
 
 # ------------------------------------------------------------------ the settings
@@ -154,8 +158,10 @@ class PlannerSettings:
                                 within(limits.MIN_RESOLUTION, limits.MAX_RESOLUTION),
                                 "max-norm step (rad) of the swept motion check")
     certified: bool = setting(True, boolean,
-                              "certified motion checks (no contact between samples)")
-    shortcut: bool = setting(True, boolean, "shorten solved plans by coordinated shortcutting")
+                              "certified motion checks: no contact anywhere on a motion, not "
+                              "only at its samples (no-: samples only, as the paper; faster)")
+    shortcut: bool = setting(True, boolean, "shorten solved plans by coordinated shortcutting "
+                                            "(no-: the planner's raw path, as the paper)")
     shortcut_share: float = setting(0.25, fraction,
                                     "share of time_limit that shortcutting may take, in (0, 1]")
     velocity_scale: float = setting(1.0, fraction, "factor in (0, 1] on the joint velocity limits")
@@ -203,7 +209,7 @@ class SearchSettings(PlannerSettings):
     fallback: str = setting("rrtconnect", fallback_method,
                             "how an arm's query graph grows when its roadmap does not connect "
                             "start and goal: rrtconnect, densify or off (true / false: "
-                            "rrtconnect / off)")
+                            "rrtconnect / off)", choices=FALLBACKS)
 
 
 @dataclass(frozen=True)
@@ -227,7 +233,8 @@ class CBSSettings(SearchSettings):
     max_ct_nodes: int | None = setting(None, optional(integer(1, limits.MAX_CT_NODES)),
                                        "limit on constraint-tree nodes")
     high_level: str = setting("incremental", one_of(HIGH_LEVELS),
-                              "constraint-tree search: plain (the paper's), incremental, bypass")
+                              "constraint-tree search: plain (the paper's), incremental, bypass",
+                              choices=HIGH_LEVELS)
     prioritized: bool = setting(True, boolean,
                                 "prioritized planning when the constraint tree grows past a bound")
     prioritized_ct_nodes: int = setting(50, integer(1, limits.MAX_CT_NODES),
