@@ -40,6 +40,10 @@ VARIANTS: dict[str, tuple[str, dict]] = {
     "no-prioritized": ("cbls", {"prioritized": False}),
     "focal1.2": ("cbls", {"focal_w": 1.2}),
     "prioritized": ("cbls", {"max_ct_nodes": 1}),
+    # The fallback before the search cap and the many-arm trigger (session of issue 17, part 1).
+    "previous": ("cbls", {"prioritized_searches": 0, "prioritized_from_arms": 0}),
+    "cbs-first": ("cbls", {"prioritized_from_arms": 0}),
+    "trigger10": ("cbls", {"prioritized_ct_nodes": 10, "prioritized_from_arms": 0}),
     "cbs": ("cbs", {}),
     "rrtconnect": ("rrtconnect", {}),
 }

@@ -14,7 +14,8 @@ Hierarchy::
                               shortcut_share, velocity_scale, acceleration_scale (every planner)
     +-- SearchSettings        + eps, n, fallback  (roadmap searches: leastar, astar, lazysp)
     |   +-- CBSSettings       + focal_w, wait_cost, max_ct_nodes,  (cbs, cbls)
-    |                           high_level, prioritized, prioritized_ct_nodes, prioritized_after
+    |                           high_level, prioritized, prioritized_ct_nodes, prioritized_after,
+    |                           prioritized_from_arms, prioritized_searches
     +-- RRTConnectSettings    + simplify, range   (baselines.rrtconnect)
 """
 
@@ -220,8 +221,9 @@ class CBSSettings(SearchSettings):
     search cost per step an arm waits before its goal (the reported cost keeps
     waits free); ``max_ct_nodes``: give up (timeout) after this many
     constraint-tree nodes (None: no limit), or hand over to prioritized planning.
-    ``high_level``, ``prioritized``, ``prioritized_ct_nodes`` and ``prioritized_after``:
-    how the constraint tree is searched and when prioritized planning is tried
+    ``high_level``, ``prioritized``, ``prioritized_ct_nodes``, ``prioritized_after``,
+    ``prioritized_from_arms`` and ``prioritized_searches``:
+    how the constraint tree is searched and when and how prioritized planning is tried
     (see :mod:`lazymapf.multi.cbs`; with ``prioritized=False`` every answer at
     eps = 1 is optimal).
     """
@@ -241,6 +243,14 @@ class CBSSettings(SearchSettings):
                                         "CT nodes after which prioritized planning is tried")
     prioritized_after: float = setting(0.2, fraction, "share of the time limit after which "
                                                       "prioritized planning is tried")
+    prioritized_from_arms: int = setting(
+        6, integer(0, limits.MAX_ARMS),
+        "arm count from which prioritized planning is tried as soon as the root node has a "
+        "conflict (0: never, only the other bounds)")
+    prioritized_searches: int = setting(
+        20, integer(0, limits.MAX_CT_NODES),
+        "searches of one arm in one priority order before that order is given up at first "
+        "(doubling each time it is; 0: no bound)")
 
 
 # ------------------------------------------------------------------ building them

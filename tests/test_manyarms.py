@@ -222,3 +222,33 @@ def test_time_bound_interrupts_the_tree_for_the_fallback(swap, roadmap):
     assert result.solved and result.extra["method"] == "prioritized"
     assert "prioritized_after" in result.extra["prioritized_trigger"]
     assert_dense_valid(swap.world, result, ev.resolution)
+
+
+def test_search_cap_doubles_until_an_order_succeeds(swap, roadmap):
+    # Whichever arm goes second needs a second search (its direct sweep hits the
+    # first arm's), so a cap of one search fails every order once: the cap of
+    # the arm that failed doubles and orders tried before are tried again.
+    ev = Evaluator(swap.world)
+    solve = _solver(swap, roadmap, ev)
+    found = prioritized(2, solve, PairMemo(ev), [0, 1], budget_end=float("inf"), max_searches=1)
+    assert found is not None and found.orders_tried > 1
+    assert all_conflicts(ev, [r.configs for r in found.results]) == []
+    # Without the doubling the two orders fail on the cap and nothing is found.
+    from lazymapf.multi import prioritized as pp
+    first = pp.plan_in_order(2, [0, 1], solve, PairMemo(ev), float("inf"), caps=[1, 1])
+    second = pp.plan_in_order(2, [1, 0], solve, PairMemo(ev), float("inf"), caps=[1, 1])
+    assert first[3] is not None and first[4] and second[3] is not None and second[4]
+
+
+def test_many_arms_try_prioritized_planning_after_the_root(six_ring, roadmap):
+    # Six arms >= prioritized_from_arms: a conflict at the root hands over at once;
+    # with the many-arm trigger off, the 50-node bound is far away.
+    problem = six_ring[0]
+    early, ev = plan("cbls", problem, roadmap, eps=2.0, prioritized_from_arms=6)
+    assert early.solved and early.extra["method"] == "prioritized"
+    assert early.stats.ct_nodes == 1
+    assert "prioritized_from_arms = 6" in early.extra["prioritized_trigger"]
+    assert_dense_valid(problem.world, early, ev.resolution)
+    late, _ = plan("cbls", problem, roadmap, eps=2.0, prioritized_from_arms=0)
+    assert late.solved and "prioritized_from_arms" not in late.extra.get("prioritized_trigger", "")
+    assert late.stats.ct_nodes > 1

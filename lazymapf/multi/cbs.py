@@ -40,11 +40,16 @@ Many arms (settings of :class:`~lazymapf.settings.CBSSettings`):
     the parent its paths instead of branching (ICBS bypass, Boyarski et al.
     2015). Both keep the optimum at eps = 1; bypass checks every step of every
     pair, which costs more pair checks than it saves on the shipped cells.
-``prioritized`` (default on), ``prioritized_ct_nodes`` (50), ``prioritized_after`` (0.2)
-    Once the tree has expanded ``prioritized_ct_nodes`` nodes or used
-    ``prioritized_after`` of the time limit without an answer, prioritized
-    planning (:mod:`.prioritized`) gets half of the
-    remaining time; if it finds no answer, CBS goes on where it was. When
+``prioritized`` (default on), ``prioritized_ct_nodes`` (50), ``prioritized_after`` (0.2),
+``prioritized_from_arms`` (6), ``prioritized_searches`` (20)
+    Once the tree has expanded ``prioritized_ct_nodes`` nodes (with
+    ``prioritized_from_arms`` arms or more, 0 = off: once the root has a conflict) or
+    used ``prioritized_after`` of the time limit without an answer, prioritized
+    planning (:mod:`.prioritized`, each arm searched at most
+    ``prioritized_searches`` times per order at first, 0 = no bound) gets half of the
+    remaining time; if it finds no answer, CBS goes on where it was. On the
+    6-10 arm cells prioritized planning from the root answered most problems
+    sooner than the tree did (benchmarks/README.md, issue 17). When
     ``max_ct_nodes`` cuts the tree off, the fallback gets all the time left.
     A fallback answer is conflict-free but not optimal; the plan says which
     method produced it (``extra["method"]``: the planner's name or
@@ -231,6 +236,9 @@ class ConflictBasedSearch(Planner):
         open_list: list[tuple[float, int, CTNode]] = [(root.cost, next(tie), root)]
         max_nodes = settings.max_ct_nodes
         pending = opts.prioritized  # the fallback's turn is still to come
+        # Many arms: prioritized planning right after the root (see the module doc).
+        many = 0 < opts.prioritized_from_arms <= n
+        ct_bound = 1 if many else opts.prioritized_ct_nodes
         ctx.until = started + opts.prioritized_after * settings.time_limit if pending else None
         try:
             while open_list:
@@ -257,10 +265,12 @@ class ConflictBasedSearch(Planner):
                                            f"max_ct_nodes = {max_nodes} reached")
                     return (Status.SOLVED, found) if found is not None else (Status.TIMEOUT, None)
                 now = time.perf_counter()
-                if pending and (stats.ct_nodes >= opts.prioritized_ct_nodes or now >= ctx.until):
+                if pending and (stats.ct_nodes >= ct_bound or now >= ctx.until):
                     pending = False  # once: afterwards CBS goes on alone
                     trigger = (f"{stats.ct_nodes} CT nodes >= prioritized_ct_nodes = "
                                f"{opts.prioritized_ct_nodes}" if stats.ct_nodes >= opts.prioritized_ct_nodes
+                               else f"{n} arms >= prioritized_from_arms = "
+                                    f"{opts.prioritized_from_arms}" if stats.ct_nodes >= ct_bound
                                else f"{now - started:.3f} s >= prioritized_after = "
                                     f"{opts.prioritized_after:g} of the time limit")
                     ctx.until = now + FALLBACK_SHARE * (deadline - now)
@@ -351,7 +361,7 @@ class ConflictBasedSearch(Planner):
         t0 = time.perf_counter()
         try:
             found = prioritized(n, ctx.solve, ctx.memo, order, budget_end, seed=settings.seed,
-                                external=extra)
+                                external=extra, max_searches=settings.prioritized_searches or None)
         except OutOfTime:
             if not ctx.interrupted():
                 raise

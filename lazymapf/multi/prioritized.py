@@ -71,11 +71,18 @@ def arm_constraints(memo: PairMemo, arm: int, res: SearchResult,
 
 def plan_in_order(n: int, order: Sequence[int], solve: Solve, memo: PairMemo,
                   budget_end: float, external: External | None = None,
-                  ) -> tuple[list[SearchResult | None], list[ConstraintSet], int, int | None]:
-    """Plan the arms in ``order``; returns (results, constraints, searches, failed arm or None).
+                  caps: Sequence[int] | None = None,
+                  ) -> tuple[list[SearchResult | None], list[ConstraintSet], int, int | None, bool]:
+    """Plan the arms in ``order``; returns (results, constraints, searches,
+    failed arm or None, whether that arm failed on its cap).
 
     Stops (with the arm it was planning as the failed one) once
-    ``budget_end`` (a perf_counter time) has passed. ``external`` adds the
+    ``budget_end`` (a perf_counter time) has passed, or once arm a has been
+    searched ``caps[a]`` times without a clear path. The cap is there because
+    the earlier arms are known to the search only as the motions its paths
+    collided on: an arm they block for good (most often one at rest on its
+    way) finds a neighbouring motion that collides as well, hundreds of
+    times, each search adding a few constraints. ``external`` adds the
     constraints of moving obstacles, as CBS's ``external_conflicts`` do.
     """
     results: list[SearchResult | None] = [None] * n
@@ -84,13 +91,17 @@ def plan_in_order(n: int, order: Sequence[int], solve: Solve, memo: PairMemo,
     done: list[tuple[int, SearchResult]] = []
     for arm in order:
         cs = ConstraintSet()
+        tries = 0
         while True:
             if time.perf_counter() > budget_end:
-                return results, constraints, searches, arm
+                return results, constraints, searches, arm, False
+            if caps is not None and tries >= caps[arm]:
+                return results, constraints, searches, arm, True
             res = solve(arm, cs)
             searches += 1
+            tries += 1
             if not res.solved:
-                return results, constraints, searches, arm
+                return results, constraints, searches, arm, False
             new = arm_constraints(memo, arm, res, done)
             if external is not None:
                 new |= external(arm, res) - cs.items
@@ -101,28 +112,52 @@ def plan_in_order(n: int, order: Sequence[int], solve: Solve, memo: PairMemo,
         results[arm] = res
         constraints[arm] = cs
         done.append((arm, res))
-    return results, constraints, searches, None
+    return results, constraints, searches, None, False
 
 
 def prioritized(n: int, solve: Solve, memo: PairMemo, first_order: Sequence[int],
                 budget_end: float, seed: int = 0,
-                external: External | None = None) -> PrioritizedResult | None:
+                external: External | None = None,
+                max_searches: int | None = None) -> PrioritizedResult | None:
     """Try priority orders, starting with ``first_order``, until one succeeds or
-    ``budget_end`` passes (see module doc for the order rule)."""
+    ``budget_end`` passes (see module doc for the order rule).
+
+    ``max_searches``: how often one arm is searched in one order before the
+    order is given up (None: no bound). An arm that fails on that cap goes
+    first in the next order, and its cap doubles (orders tried before may be
+    tried again), so arms that block each other in every order get the
+    searches they need in the end. Searches are memoised on (arm,
+    constraints): an order that keeps the first arms of the one before
+    replans them for free.
+    """
     rng = random.Random(seed)
+    known: dict[tuple[int, ConstraintSet], SearchResult] = {}
+    raw_solve = solve
+
+    def solve(arm: int, cs: ConstraintSet) -> SearchResult:
+        res = known.get((arm, cs))
+        if res is None:
+            res = known[(arm, cs)] = raw_solve(arm, cs)
+        return res
+
+    caps = None if max_searches is None else [max_searches] * n
     order = list(first_order)
     tried: set[tuple[int, ...]] = set()
-    searches = 0
+    orders = searches = 0
     while time.perf_counter() <= budget_end:
         tried.add(tuple(order))
-        results, constraints, s, failed = plan_in_order(n, order, solve, memo, budget_end, external)
+        orders += 1
+        results, constraints, s, failed, capped = plan_in_order(n, order, solve, memo, budget_end,
+                                                                external, caps)
         searches += s
         if failed is None:
-            return PrioritizedResult(list(results), order, len(tried), searches, constraints)
+            return PrioritizedResult(list(results), order, orders, searches, constraints)
+        if capped:
+            caps[failed] *= 2
+            tried.clear()  # with a larger cap an order tried before may succeed
         order = [failed] + [a for a in order if a != failed]
         while tuple(order) in tried and len(tried) < math.factorial(n):
             rng.shuffle(order)
         if tuple(order) in tried:
             return None  # every order failed
     return None
-
