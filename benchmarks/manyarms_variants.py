@@ -3,8 +3,9 @@
 Runs every chosen variant on the first ``--queries`` queries of each chosen
 scene set (``benchmarks/scenes/<set>``, written by ``make_scenes.py --many``),
 with the scene's roadmap size, and prints per arm count and variant: success
-within the time limit, median and worst time (unsolved runs count as the
-limit), mean cost and median CT nodes over the problems every variant solved,
+within the time limit, median and worst time and median CPU time of the timed
+part (unsolved runs count as the limit; CPU time is what a loaded machine
+changes least), mean cost and median CT nodes over the problems every variant solved,
 and which method produced the answers. Rows go to ``--csv`` (appended; a
 rerun skips runs already there), so a long sweep can be resumed.
 
@@ -20,6 +21,7 @@ from __future__ import annotations
 import argparse
 import csv
 import statistics
+import time
 from collections import defaultdict
 from pathlib import Path
 
@@ -48,7 +50,7 @@ VARIANTS: dict[str, tuple[str, dict]] = {
     "rrtconnect": ("rrtconnect", {}),
 }
 FIELDS = ["variant", "set", "arms", "query", "eps", "certified", "status", "method", "time_s",
-          "cost", "ct_nodes", "edge_evaluations", "pair_checks", "pair_cache_hits", "trigger"]
+          "cost", "ct_nodes", "edge_evaluations", "pair_checks", "pair_cache_hits", "trigger", "fallback_s", "orders", "cpu_s"]
 
 
 def run_one(variant: str, path: Path, eps: float, time_limit: float, certified: bool) -> dict:
@@ -68,13 +70,26 @@ def run_one(variant: str, path: Path, eps: float, time_limit: float, certified: 
     if needs_roadmap(planner_name):
         options.update(eps=eps, max_ct_nodes=max_ct)
     settings = planner.settings_type(time_limit=time_limit, certified=certified, **options)
+    # CPU time of the timed part (Planner._solve): on a loaded machine wall time
+    # is several times what the same work takes alone; CPU time barely changes.
+    cpu, solve = [0.0], planner._solve
+
+    def timed_solve(*args):
+        c0 = time.process_time()
+        try:
+            return solve(*args)
+        finally:
+            cpu[0] = time.process_time() - c0
+    planner._solve = timed_solve
     plan = planner.plan(scene.problem, Evaluator(scene.world, certified=certified), settings)
     s = plan.stats
     return {"status": str(plan.status), "method": plan.extra.get("method", planner_name),
             "time_s": f"{plan.time_s:.4f}", "cost": f"{plan.cost:.4f}" if plan.solved else "",
             "ct_nodes": s.ct_nodes, "edge_evaluations": s.edge_evaluations,
             "pair_checks": s.pair_checks, "pair_cache_hits": s.pair_cache_hits,
-            "trigger": plan.extra.get("prioritized_trigger", "")}
+            "trigger": plan.extra.get("prioritized_trigger", ""),
+            "fallback_s": f"{plan.extra.get('prioritized_time_s', 0.0):.4f}",
+            "orders": plan.extra.get("priority_orders_tried", ""), "cpu_s": f"{cpu[0]:.4f}"}
 
 
 def summarize(rows: list[dict], time_limit: float) -> None:
@@ -86,12 +101,15 @@ def summarize(rows: list[dict], time_limit: float) -> None:
         common = [p for p in problems if all(p in v and v[p]["status"] == "solved"
                                             for v in variants.values())]
         print(f"\n{arms} arms, eps {eps}: {len(problems)} problems, {len(common)} solved by all")
-        print("| variant | success | median time (s) | worst time (s) | mean cost* | "
+        print("| variant | success | median time (s) | worst time (s) | median CPU (s) | mean cost* | "
               "median CT nodes* | methods |")
-        print("|---|---|---|---|---|---|---|")
+        print("|---|---|---|---|---|---|---|---|")
         for name, runs in variants.items():
             rs = list(runs.values())
             times = [float(r["time_s"]) if r["status"] == "solved" else time_limit for r in rs]
+            # CPU time of solved runs; an unsolved one counts as the limit, like its wall time.
+            cpus = [float(r["cpu_s"]) if r["status"] == "solved" and r.get("cpu_s") else time_limit
+                    for r in rs]
             solved = [r for r in rs if r["status"] == "solved"]
             methods = defaultdict(int)
             for r in solved:
@@ -100,7 +118,7 @@ def summarize(rows: list[dict], time_limit: float) -> None:
             cost = statistics.mean(float(r["cost"]) for r in sub) if sub else float("nan")
             ct = statistics.median(int(r["ct_nodes"]) for r in sub) if sub else float("nan")
             print(f"| {name} | {len(solved)}/{len(rs)} | {statistics.median(times):.3f} | "
-                  f"{max(times):.3f} | {cost:.2f} | {ct:g} | "
+                  f"{max(times):.3f} | {statistics.median(cpus):.3f} | {cost:.2f} | {ct:g} | "
                   f"{', '.join(f'{m} {c}' for m, c in sorted(methods.items()))} |")
 
 
@@ -122,6 +140,8 @@ def main() -> None:
             ap.error(f"unknown variant {v!r}; known: {', '.join(VARIANTS)}")
     sets = sorted({d for g in args.sets.split(",") for d in (HERE / "scenes").glob(g) if d.is_dir()})
     rows = list(csv.DictReader(open(args.csv))) if args.csv.exists() else []
+    if rows and list(rows[0]) != FIELDS and not args.summary_only:
+        ap.error(f"{args.csv} has other columns (an older version of this script): use a new file")
     done = {(r["variant"], r["set"], r["query"], r["eps"], r["certified"]) for r in rows}
     todo = [(v, d, k, p) for d in sets for k, p in enumerate(sorted(d.glob("*.toml"))[:args.queries])
             for v in variants]
