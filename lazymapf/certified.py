@@ -36,7 +36,13 @@ every mesh replaced by its convex hull (Qhull), which contains the mesh and
 answers distance queries fast (GJK) where the mesh's BVH would not. A
 configuration visited by the check is in collision when a pair is closer than
 ``margin`` (default 0.1 mm: Qhull and GJK round-off), so a motion certified
-free is free for the URDF geometry. Distances are first bounded from below by
+free is free for the URDF geometry. A hull is larger than its mesh where the
+mesh is concave, so two hulls can touch while their meshes are apart (a UR5
+wrist folded into its forearm's hull): where a pair's hulls are closer than
+``margin``, the distance of the URDF geometry itself (Coal's mesh distance) is
+used instead (at most ``MESH_BUDGET`` of them per check, the hulls' answer
+standing after that). Without it such a configuration, which the sampled
+check calls free, could not be left by any certified motion. Distances are first bounded from below by
 bounding spheres (one vectorised pass over all pairs); Coal distance queries
 are made only for the pairs that this bound does not already certify.
 """
@@ -55,6 +61,10 @@ DEFAULT_MARGIN = 1e-4  # m
 DEFAULT_MIN_STEP = 1e-4  # rad, max-norm
 DEFAULT_INFLATION = 0.05  # m: largest swept-sphere inflation of the sampled certificate
 FINE_INFLATION = 0.015  # m: the second, finer try before Coal distances
+# Mesh distances (a few ms each) one check may make where hulls touch; past them the
+# hulls' answer stands (not free: conservative), so a motion that grazes a concave link
+# all along costs a bounded time.
+MESH_BUDGET = 32
 _TOL = 1e-9
 
 _HULLS: dict[tuple, coal.ConvexBase] = {}
@@ -196,7 +206,8 @@ class CertifiedChecker:
     certified = True
 
     def __init__(self, model: pin.Model, geom: pin.GeometryModel, pairs: list[tuple[str, str]],
-                 margin: float = DEFAULT_MARGIN, min_step: float = DEFAULT_MIN_STEP):
+                 margin: float = DEFAULT_MARGIN, min_step: float = DEFAULT_MIN_STEP,
+                 exact_geom: pin.GeometryModel | None = None):
         self.model = model
         self.geom = geom
         self.margin = float(margin)
@@ -208,6 +219,17 @@ class CertifiedChecker:
         self.num_pairs = len(ids)
         self.data = model.createData()
         self.gdata = geom.createData()
+        # The URDF geometry itself, object for object: where two hulls touch, the meshes
+        # they contain may still be apart (a folded wrist inside its forearm's hull).
+        self.exact_geom = exact_geom
+        if exact_geom is not None:
+            exact_geom.removeAllCollisionPairs()
+            for a, b in pairs:
+                exact_geom.addCollisionPair(pin.CollisionPair(exact_geom.getGeometryId(a),
+                                                              exact_geom.getGeometryId(b)))
+            self.exact_gdata = exact_geom.createData()
+        self._exact_placed = False
+        self._mesh_budget = MESH_BUDGET
         self._pa = np.array([a for a, _ in ids], dtype=np.int64)
         self._pb = np.array([b for _, b in ids], dtype=np.int64)
         self.geometry_weights = Wg = displacement_weights(model, geom)
@@ -245,7 +267,7 @@ class CertifiedChecker:
         lb = np.sqrt(np.einsum("pi,pi->p", diff, diff)) - self._lb_offset
         node = _Node(q, lb)
         self._at = node
-        self._placed = False
+        self._placed = self._exact_placed = False
         return node
 
     def _exact(self, node: _Node, idx: np.ndarray) -> np.ndarray:
@@ -254,16 +276,31 @@ class CertifiedChecker:
             if self._at is not node:
                 pin.forwardKinematics(self.model, self.data, node.q)
                 self._at = node
-                self._placed = False
+                self._placed = self._exact_placed = False
             if not self._placed:
                 pin.updateGeometryPlacements(self.model, self.data, self.geom, self.gdata)
                 self._placed = True
             for p in todo:
                 node.exact[p] = pin.computeDistance(self.geom, self.gdata, int(p)).min_distance - self.margin
+            if self.exact_geom is not None and self._mesh_budget > 0:
+                touching = todo[node.exact[todo] <= 0.0][:self._mesh_budget]
+                if touching.size:
+                    self._mesh_budget -= touching.size
+                    node.exact[touching] = self._mesh_distances(touching)
         return node.exact[idx]
+
+    def _mesh_distances(self, pairs: np.ndarray) -> np.ndarray:
+        """Distances (less the margin) of the URDF geometry of ``pairs`` at the current
+        placement: a lower bound where the hulls' is not positive."""
+        if not self._exact_placed:
+            pin.updateGeometryPlacements(self.model, self.data, self.exact_geom, self.exact_gdata)
+            self._exact_placed = True
+        return np.array([pin.computeDistance(self.exact_geom, self.exact_gdata, int(p)).min_distance
+                         for p in pairs]) - self.margin
 
     def config_free(self, q: np.ndarray) -> bool:
         """No pair closer than ``margin`` at q."""
+        self._mesh_budget = MESH_BUDGET
         node = self._node(np.asarray(q, dtype=float))
         idx = self.all_pairs[node.lb <= 0.0]
         return not bool((self._exact(node, idx) <= 0.0).any())
@@ -272,6 +309,7 @@ class CertifiedChecker:
         """Whether the straight motion q0 -> q1 is certified free, and configurations visited."""
         if not self.num_pairs:
             return True, 0
+        self._mesh_budget = MESH_BUDGET
         a = self._node(np.asarray(q0, dtype=float))
         b = self._node(np.asarray(q1, dtype=float))
         visited = 2
@@ -365,7 +403,8 @@ def certified_checker(world, arms: tuple[int, ...], environment: bool = True,
     """The certified checker of ``arms`` (with their ``environment``: self and
     obstacles) on conservative geometry; pairs as :meth:`World.checked_model` rules."""
     model, geom, pairs = world.checked_model(arms, environment, geometry=conservative_object)
-    return CertifiedChecker(model, geom, pairs, margin, min_step)
+    _, exact, _ = world.checked_model(arms, environment)
+    return CertifiedChecker(model, geom, pairs, margin, min_step, exact_geom=exact)
 
 
 def swept_certifier(world, arms: tuple[int, ...], environment: bool, resolution: float,

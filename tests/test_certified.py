@@ -294,3 +294,38 @@ def test_scene_certified_must_be_a_bool(tmp_path, capsys):
     (tmp_path / "scene.toml").write_text(SCENE + 'certified = "yes"\n')
     assert main(["plan", str(tmp_path / "scene.toml"), "-q"]) == 2
     assert "[planner] .certified" in capsys.readouterr().err
+
+
+# -- hulls that touch around meshes that do not ---------------------------------
+def test_touching_hulls_fall_back_to_the_meshes():
+    """A UR5 with its wrist folded into the hull of its forearm: the sampled check calls the
+    configuration free, and so must the certified one, or no certified motion could leave
+    it (a valid start would be reported enclosed). Motions certified from it pass the dense
+    re-check of the URDF meshes."""
+    from lazymapf.certified import CertifiedChecker, conservative_object
+    from lazymapf.validate import dense_contacts
+
+    world = World([(load_robot("ur5"), se3([0, 0, 0]))])
+    hulls_only = CertifiedChecker(*world.checked_model((0,), True,
+                                                       geometry=conservative_object))
+    with_meshes = certified_checker(world, (0,))
+    sampled = Evaluator(world, certified=False, cache=False)
+    rng = np.random.default_rng(7)
+    robot = world.arms[0].robot
+    folded = None
+    for _ in range(4000):
+        q = robot.sample_uniform(rng)
+        if sampled.config_valid(0, q) and not hulls_only.config_free(q):
+            folded = q
+            break
+    assert folded is not None, "no UR5 configuration with touching hulls and apart meshes found"
+    assert with_meshes.config_free(folded)
+    certified = 0
+    for _ in range(30):
+        d = rng.normal(size=folded.shape)
+        q1 = folded + 0.1 * d / np.abs(d).max()
+        if with_meshes.motion_free(folded, q1)[0]:
+            certified += 1
+            assert not hulls_only.motion_free(folded, q1)[0]
+            assert not dense_contacts(world, [np.array([folded, q1])], 0.05, factor=16)
+    assert certified > 0
