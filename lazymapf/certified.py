@@ -190,6 +190,20 @@ def displacement_weights(model: pin.Model, geom: pin.GeometryModel) -> np.ndarra
     return W
 
 
+def pair_weights(model: pin.Model, geom: pin.GeometryModel, ids: list[tuple[int, int]],
+                 weights: np.ndarray | None = None) -> np.ndarray:
+    """Matrix (npairs x nq): geometries a and b of a pair approach each other by at most
+    ``row . |dq|``. Joints upstream of both move them rigidly together and get zero."""
+    Wg = displacement_weights(model, geom) if weights is None else weights
+    W = np.zeros((len(ids), model.nq))
+    for p, (a, b) in enumerate(ids):
+        ja, jb = geom.geometryObjects[a].parentJoint, geom.geometryObjects[b].parentJoint
+        W[p] = Wg[a] + Wg[b]
+        for j in set(_chain(model, ja)) & set(_chain(model, jb)):
+            W[p, model.idx_qs[j]] = 0.0
+    return W
+
+
 # -- the check ---------------------------------------------------------------
 class _Node:
     __slots__ = ("exact", "lb", "q")
@@ -233,14 +247,7 @@ class CertifiedChecker:
         self._pa = np.array([a for a, _ in ids], dtype=np.int64)
         self._pb = np.array([b for _, b in ids], dtype=np.int64)
         self.geometry_weights = Wg = displacement_weights(model, geom)
-        W = np.zeros((self.num_pairs, model.nq))
-        for p, (a, b) in enumerate(ids):
-            ja, jb = geom.geometryObjects[a].parentJoint, geom.geometryObjects[b].parentJoint
-            row = Wg[a] + Wg[b]
-            for j in set(_chain(model, ja)) & set(_chain(model, jb)):
-                row[model.idx_qs[j]] = 0.0  # moves both rigidly together
-            W[p] = row
-        self.W = W
+        self.W = pair_weights(model, geom, ids, Wg)
         centers, radii = [], []
         for obj in geom.geometryObjects:
             c, r = bounding_sphere(obj.geometry)
@@ -342,7 +349,7 @@ class CertifiedChecker:
 
 
 class SweptSampleCertifier:
-    """Certifies a motion with one batched collision check (no distances).
+    """Certifies a motion with batched collision checks (no distances).
 
     The samples are close enough that no geometry moves more than
     ``2 * max_inflation`` between two of them, and each moving geometry is
@@ -353,7 +360,19 @@ class SweptSampleCertifier:
     points can approach within it, the certificate of conservative advancement
     with the distances replaced by those lower bounds. A touch says nothing
     (the motion may still be free): the caller then certifies exactly.
+
+    Two links of one arm share the joints upstream of both, which move them
+    together: inflating each by its own sweep counts that motion twice, and a
+    pair that always stays close (a UR5's wrist and flange, 2 cm apart in
+    every configuration) would never be certified. With ``split``, pairs whose
+    approach bound (:func:`pair_weights`) is under ``RELATIVE`` of the two
+    geometries' sweeps are checked apart, in a second batch without a
+    broadphase, each with its own margin (Coal's security margin): half its
+    approach bound per interval. That batch costs more per sample, so it is
+    the second try, not the first.
     """
+
+    RELATIVE = 0.5
 
     def __init__(self, model: pin.Model, geom: pin.GeometryModel, pairs: list[tuple[str, str]],
                  resolution: float, max_inflation: float = DEFAULT_INFLATION,
@@ -361,24 +380,48 @@ class SweptSampleCertifier:
         self.resolution = float(resolution)
         self.max_inflation = float(max_inflation)
         self.margin = float(margin)
-        geom.removeAllCollisionPairs()
-        for a, b in pairs:
-            geom.addCollisionPair(pin.CollisionPair(geom.getGeometryId(a), geom.getGeometryId(b)))
         self.num_pairs = len(pairs)
+        ids = [(geom.getGeometryId(a), geom.getGeometryId(b)) for a, b in pairs]
         W = displacement_weights(model, geom)
+        Wp = pair_weights(model, geom, ids, W)
+        apart = np.array([(W[a] + W[b]).sum() for a, b in ids]).reshape(-1)
+        close = Wp.sum(axis=1) < self.RELATIVE * apart if ids else np.zeros(0, dtype=bool)
         self._moving = np.flatnonzero(W.any(axis=1))
         self._W = W[self._moving]
-        # The pool holds its own copies of the shapes: those are the ones inflated.
-        self._pool = pin.BroadPhaseManagerPool_DynamicAABBTreeCollisionManager(model, geom, 1)
-        pool_geom = self._pool.getGeometryModel(0)
-        self._shapes = [pool_geom.geometryObjects[int(g)].geometry for g in self._moving]
+        self._Wrel = Wp[close]
+        # Every pair inflated per geometry (the cheap first try), and for the split try the
+        # pairs apart from the close ones, which get a batch of their own.
+        far_geom, rel_geom = geom.copy(), geom.copy()
+        for g in (geom, far_geom, rel_geom):
+            g.removeAllCollisionPairs()
+        for (a, b), rel in zip(ids, close.tolist()):
+            geom.addCollisionPair(pin.CollisionPair(a, b))
+            (rel_geom if rel else far_geom).addCollisionPair(pin.CollisionPair(a, b))
+        self._all = self._inflatable(model, geom)
+        self._far = self._inflatable(model, far_geom) if self._Wrel.size and (~close).any() else None
+        if self._Wrel.size:
+            self._rel_pool = pin.GeometryPool(model, rel_geom, 1)
+            self._requests = list(self._rel_pool.getGeometryData(0).collisionRequests)
 
-    def motion_free(self, q0: np.ndarray, q1: np.ndarray,
-                    max_inflation: float | None = None) -> tuple[bool, int]:
+    def _inflatable(self, model: pin.Model, geom: pin.GeometryModel):
+        # The pool holds its own copies of the shapes: those are the ones inflated.
+        pool = pin.BroadPhaseManagerPool_DynamicAABBTreeCollisionManager(model, geom, 1)
+        pool_geom = pool.getGeometryModel(0)
+        return pool, [pool_geom.geometryObjects[int(g)].geometry for g in self._moving]
+
+    @property
+    def splits(self) -> bool:
+        """Whether some pairs are close enough to be worth the split try."""
+        return bool(self._Wrel.size)
+
+    def motion_free(self, q0: np.ndarray, q1: np.ndarray, max_inflation: float | None = None,
+                    split: bool = False) -> tuple[bool, int]:
         """(certified free, configurations checked); False only means "not certified".
 
         ``max_inflation`` overrides the default: larger is fewer samples, but
-        more motions that pass near something left uncertified.
+        more motions that pass near something left uncertified. ``split``: check
+        the close pairs (see the class doc) apart, each with its own margin: a
+        second batch, which certifies every motion the first try does and more.
         """
         if not self.num_pairs:
             return True, 0
@@ -388,16 +431,26 @@ class SweptSampleCertifier:
         sweep = self._W @ dq
         n = max(num_segments(float(dq.max(initial=0.0)), self.resolution),
                 int(np.ceil(float(sweep.max(initial=0.0)) / (2.0 * inflation))))
-        for shape, r in zip(self._shapes, (sweep / (2 * n) + self.margin).tolist()):
-            shape.setSweptSphereRadius(r)
-            shape.computeLocalAABB()
-        samples = q0 + (bisection_order(n) / n)[:, None] * (q1 - q0)
-        hit = pin.computeCollisionsInParallel(1, self._pool, np.asfortranarray(samples.T), True, True)
-        idx = np.flatnonzero(hit)
-        return (False, int(idx[0]) + 1) if idx.size else (True, len(samples))
+        samples = np.asfortranarray((q0 + (bisection_order(n) / n)[:, None] * (q1 - q0)).T)
+        split = split and self.splits
+        inflated = self._far if split else self._all
+        if inflated is not None:
+            pool, shapes = inflated
+            for shape, r in zip(shapes, (sweep / (2 * n) + self.margin).tolist()):
+                shape.setSweptSphereRadius(r)
+                shape.computeLocalAABB()
+            idx = np.flatnonzero(pin.computeCollisionsInParallel(1, pool, samples, True, True))
+            if idx.size:
+                return False, int(idx[0]) + 1
+        if split:
+            for request, r in zip(self._requests, (self._Wrel @ dq / (2 * n) + self.margin).tolist()):
+                request.security_margin = r
+            idx = np.flatnonzero(pin.computeCollisionsInParallel(1, self._rel_pool, samples, True, True))
+            if idx.size:
+                return False, int(idx[0]) + 1
+        return True, n + 1
 
 
-# -- the evaluator's checks -------------------------------------------------
 def certified_checker(world, arms: tuple[int, ...], environment: bool = True,
                       margin: float = DEFAULT_MARGIN, min_step: float = DEFAULT_MIN_STEP) -> CertifiedChecker:
     """The certified checker of ``arms`` (with their ``environment``: self and

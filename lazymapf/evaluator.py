@@ -133,7 +133,9 @@ class CertifiedMotions:
        the price of the sampled check.
     2. The sampled check on the URDF geometry: a sample in collision is a
        collision of the motion (most rejected motions end here, cheaply).
-    3. The inflated check again, finer (more samples, up to 1.5 cm).
+    3. The inflated check again, with the pairs of one arm that share most of
+       their chain (a wrist and its flange) checked apart, each with its own
+       margin, and then finer (more samples, up to 1.5 cm).
     4. Conservative advancement with Coal distances
        (:class:`~lazymapf.certified.CertifiedChecker`): the final word.
 
@@ -161,7 +163,12 @@ class CertifiedMotions:
         visited += n
         if not ok:
             return False, visited
-        ok, n = self.swept.motion_free(q0, q1, self.fine_inflation)
+        if self.swept.splits:  # close pairs of one arm, each with its own margin
+            ok, n = self.swept.motion_free(q0, q1, split=True)
+            visited += n
+            if ok:
+                return True, visited
+        ok, n = self.swept.motion_free(q0, q1, self.fine_inflation, split=True)
         visited += n
         if ok:
             return True, visited

@@ -329,3 +329,28 @@ def test_touching_hulls_fall_back_to_the_meshes():
             assert not hulls_only.motion_free(folded, q1)[0]
             assert not dense_contacts(world, [np.array([folded, q1])], 0.05, factor=16)
     assert certified > 0
+
+
+def test_split_certifies_close_pairs_of_one_arm():
+    """A UR5's wrist and flange are 2 cm apart in every configuration: inflating each by its
+    own sweep never certifies a long motion, the split try (each close pair with its own
+    margin) does, and it certifies every motion the first try does."""
+    from lazymapf.certified import swept_certifier
+
+    world = World([(load_robot("ur5"), se3([0, 0, 0]))])
+    swept = swept_certifier(world, (0,), True, 0.05)
+    assert swept.splits
+    sampled = Evaluator(world, certified=False, cache=False)
+    robot = world.arms[0].robot
+    rng = np.random.default_rng(3)
+    whole = split = 0
+    for _ in range(40):
+        q0, q1 = robot.sample_uniform(rng), robot.sample_uniform(rng)
+        q1 = q0 + (q1 - q0) * 1.5 / np.abs(q1 - q0).sum()
+        if not sampled.motion_valid(0, q0, q1):
+            continue
+        a, b = swept.motion_free(q0, q1)[0], swept.motion_free(q0, q1, split=True)[0]
+        assert b or not a
+        whole += a
+        split += b
+    assert split > whole + 10

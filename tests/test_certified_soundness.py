@@ -1,6 +1,6 @@
 """The evaluator's certified check (inflated sampled certificates, the sampled
-check, then conservative advancement) on 2000 random motions among boxes and
-between two arms: everything it calls free is free under the independent
+check, then conservative advancement) on 2500 random motions among boxes and
+between two arms (Panda, iiwa14, UR5): everything it calls free is free under the independent
 dense re-check at 1/16 of the resolution (URDF meshes, lazymapf.validate),
 and it calls free at least the motions conservative advancement alone does
 (the certified check before the cheaper certificates)."""
@@ -49,11 +49,11 @@ def arm_contacts(checker, world, q0, q1, arms):
     return found
 
 
-@pytest.mark.parametrize("name", ["panda", "iiwa14"])
+@pytest.mark.parametrize("name", ["panda", "iiwa14", "ur5"])
 @pytest.mark.parametrize("kind", ["arm", "pair"])
 def test_certified_check_is_sound_and_no_stricter(name, kind, record_property):
     robot = load_robot(name)
-    rng = np.random.default_rng({"panda": 1, "iiwa14": 2}[name] * 10 + (kind == "pair"))
+    rng = np.random.default_rng({"panda": 1, "iiwa14": 2, "ur5": 3}[name] * 10 + (kind == "pair"))
     worlds = []
     if kind == "arm":
         for _ in range(5):
@@ -62,7 +62,9 @@ def test_certified_check_is_sound_and_no_stricter(name, kind, record_property):
         for gap in (0.35, 0.45, 0.55, 0.65, 0.75):
             worlds.append(World([(robot, se3([0, 0, 0])), (robot, se3([gap, 0, 0], [0, 0, np.pi]))]))
     cert_free = ref_free = contacts = 0
-    per_world = MOTIONS // len(worlds)
+    # The UR5 (no SRDF, wrist folded into its forearm's hull) exercises the close-pair split
+    # and the meshes' own distances; fewer motions keep its share of CI time small.
+    per_world = (MOTIONS if name != "ur5" else MOTIONS // 2) // len(worlds)
     for world in worlds:
         ev = Evaluator(world, resolution=RESOLUTION, cache=False, certified=True)
         scope = ((0,), True) if kind == "arm" else ((0, 1), False)
