@@ -68,6 +68,16 @@ MESH_BUDGET = 32
 _TOL = 1e-9
 
 _HULLS: dict[tuple, coal.ConvexBase] = {}
+_HULL_OF: dict[int, tuple] = {}
+_POINTS: dict[int, tuple] = {}
+
+
+def _points(shape: coal.ConvexBase) -> np.ndarray:
+    """A convex shape's points (hulls are shared and never change: read them once)."""
+    known = _POINTS.get(id(shape))
+    if known is None or known[0] is not shape:
+        known = _POINTS[id(shape)] = (shape, np.asarray(shape.points(), dtype=float))
+    return known[1]
 
 
 # -- conservative geometry ---------------------------------------------------
@@ -77,6 +87,11 @@ def _is_mesh(shape) -> bool:
 
 def convex_hull(shape) -> coal.ConvexBase:
     """The convex hull of a Coal BVH mesh (its vertices, as loaded and scaled)."""
+    # Every checker of every arm pair asks again for the same loaded shapes: look them up by
+    # identity first (the entry keeps the shape alive, so its id is not reused).
+    known = _HULL_OF.get(id(shape))
+    if known is not None and known[0] is shape:
+        return known[1]
     verts = np.asarray(shape.vertices(), dtype=float)
     key = (verts.shape, hash(verts.tobytes()))
     hull = _HULLS.get(key)
@@ -85,6 +100,7 @@ def convex_hull(shape) -> coal.ConvexBase:
         points.extend(list(verts))
         hull = coal.Convex.convexHull(points, False, "Qt")
         _HULLS[key] = hull
+    _HULL_OF[id(shape)] = (shape, hull)
     return hull
 
 
@@ -122,7 +138,7 @@ def bounding_sphere(shape) -> tuple[np.ndarray, float]:
     if isinstance(shape, coal.Cylinder):
         return np.zeros(3), float(np.hypot(shape.radius, shape.halfLength))
     if isinstance(shape, coal.ConvexBase):
-        pts = np.asarray(shape.points(), dtype=float)
+        pts = _points(shape)
         center = 0.5 * (pts.min(axis=0) + pts.max(axis=0))
         return center, float(np.linalg.norm(pts - center, axis=1).max())
     shape.computeLocalAABB()
@@ -135,20 +151,20 @@ def extent(obj: pin.GeometryObject) -> float:
     """Largest distance of a point of ``obj`` from its parent joint's origin."""
     shape = obj.geometry
     if isinstance(shape, coal.ConvexBase):
-        pts = np.asarray(shape.points(), dtype=float)
+        pts = _points(shape)
         world = pts @ obj.placement.rotation.T + obj.placement.translation
         return float(np.linalg.norm(world, axis=1).max())
     c, r = bounding_sphere(shape)
     return float(np.linalg.norm(obj.placement.act(c)) + r)
 
 
-def _chain(model: pin.Model, j: int) -> list[int]:
-    """Joint j and its ancestors, universe excluded, root first."""
-    out = []
-    while j > 0:
-        out.append(j)
-        j = model.parents[j]
-    return out[::-1]
+def _chains(model: pin.Model) -> list[list[int]]:
+    """For every joint j: j and its ancestors, universe excluded, root first."""
+    parents = list(model.parents)
+    chains: list[list[int]] = [[] for _ in range(model.njoints)]
+    for j in range(1, model.njoints):
+        chains[j] = chains[parents[j]] + [j]
+    return chains
 
 
 def _kind(model: pin.Model, j: int) -> str:
@@ -172,20 +188,22 @@ def displacement_weights(model: pin.Model, geom: pin.GeometryModel) -> np.ndarra
     joints get weight 1. Geometry fixed to the world gets zeros.
     """
     lo, hi = np.asarray(model.lowerPositionLimit, float), np.asarray(model.upperPositionLimit, float)
+    kinds = ["R"] + [_kind(model, i) for i in range(1, model.njoints)]
+    idx = list(model.idx_qs)
+    placements = list(model.jointPlacements)
     offset = np.zeros(model.njoints)
     for i in range(1, model.njoints):
-        offset[i] = np.linalg.norm(model.jointPlacements[i].translation)
-        if _kind(model, i) == "P":
-            iq = model.idx_qs[i]
-            offset[i] += max(abs(lo[iq]), abs(hi[iq]))
+        offset[i] = np.linalg.norm(placements[i].translation)
+        if kinds[i] == "P":
+            offset[i] += max(abs(lo[idx[i]]), abs(hi[idx[i]]))
+    chains = _chains(model)
     W = np.zeros((geom.ngeoms, model.nq))
     for g, obj in enumerate(geom.geometryObjects):
-        chain = _chain(model, obj.parentJoint)
+        chain = chains[obj.parentJoint]
         reach = extent(obj)
         # walk from the geometry's joint towards the root, accumulating the chain length
-        for pos in range(len(chain) - 1, -1, -1):
-            j = chain[pos]
-            W[g, model.idx_qs[j]] = 1.0 if _kind(model, j) == "P" else reach
+        for j in reversed(chain):
+            W[g, idx[j]] = 1.0 if kinds[j] == "P" else reach
             reach += offset[j]
     return W
 
@@ -195,13 +213,14 @@ def pair_weights(model: pin.Model, geom: pin.GeometryModel, ids: list[tuple[int,
     """Matrix (npairs x nq): geometries a and b of a pair approach each other by at most
     ``row . |dq|``. Joints upstream of both move them rigidly together and get zero."""
     Wg = displacement_weights(model, geom) if weights is None else weights
-    W = np.zeros((len(ids), model.nq))
-    for p, (a, b) in enumerate(ids):
-        ja, jb = geom.geometryObjects[a].parentJoint, geom.geometryObjects[b].parentJoint
-        W[p] = Wg[a] + Wg[b]
-        for j in set(_chain(model, ja)) & set(_chain(model, jb)):
-            W[p, model.idx_qs[j]] = 0.0
-    return W
+    if not ids:
+        return np.zeros((0, model.nq))
+    chains, idx = _chains(model), list(model.idx_qs)
+    upstream = np.zeros((geom.ngeoms, model.nq), dtype=bool)
+    for g, obj in enumerate(geom.geometryObjects):
+        upstream[g, [idx[j] for j in chains[obj.parentJoint]]] = True
+    a, b = np.array(ids, dtype=np.int64).T
+    return (Wg[a] + Wg[b]) * ~(upstream[a] & upstream[b])
 
 
 # -- the check ---------------------------------------------------------------
@@ -384,8 +403,9 @@ class SweptSampleCertifier:
         ids = [(geom.getGeometryId(a), geom.getGeometryId(b)) for a, b in pairs]
         W = displacement_weights(model, geom)
         Wp = pair_weights(model, geom, ids, W)
-        apart = np.array([(W[a] + W[b]).sum() for a, b in ids]).reshape(-1)
-        close = Wp.sum(axis=1) < self.RELATIVE * apart if ids else np.zeros(0, dtype=bool)
+        ia = np.array([a for a, _ in ids], dtype=np.int64)
+        ib = np.array([b for _, b in ids], dtype=np.int64)
+        close = Wp.sum(axis=1) < self.RELATIVE * (W[ia] + W[ib]).sum(axis=1)
         self._moving = np.flatnonzero(W.any(axis=1))
         self._W = W[self._moving]
         self._Wrel = Wp[close]
