@@ -198,14 +198,15 @@ class Session:
 
 
 def plan(scene: Scene | str | os.PathLike, planner: str | None = None, *,
-         untrusted: bool = False, **settings: Any) -> Plan:
+         untrusted: bool = False, progress: bool = False, **settings: Any) -> Plan:
     """Plan a scene (a :class:`~lazymapf.scene.Scene` or a scene file) in one call.
 
     ``planner`` None is the scene's ``[planner] name``, else ``cbls``; keyword
     ``settings`` are those of the planner's settings class and override the
     scene's ``[planner]`` table. Defaults are the command line's.
     ``untrusted``: confine the files a scene file refers to (``lazymapf plan
-    --untrusted``).
+    --untrusted``); ``progress``: report roadmap building on stderr, as the
+    command line does.
     """
-    return Session(scene, untrusted=untrusted).plan(planner, **settings)
+    return Session(scene, untrusted=untrusted, progress=progress).plan(planner, **settings)
 

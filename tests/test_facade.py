@@ -108,6 +108,15 @@ def test_library_default_is_the_cli_default(cache, two_pandas, tmp_path):
     assert cli["stats"]["certified"] is True
 
 
+def test_one_call_reports_building_only_when_asked(cache, two_pandas, capfd):
+    lazymapf.plan(two_pandas, shortcut=False)  # builds the roadmap, quietly
+    assert capfd.readouterr().err == ""
+    for f in cache.glob("*.npz"):
+        f.unlink()
+    lazymapf.plan(two_pandas, progress=True, shortcut=False)
+    assert "panda" in capfd.readouterr().err  # the build's progress line names the robot
+
+
 def test_overrides_reach_the_planner(cache, two_pandas):
     plan = lazymapf.plan(two_pandas, "cbs", eps=1.0, certified=False, wait_cost=0.5)
     assert plan.planner == "cbs" and plan.eps == 1.0 and plan.certified is False
