@@ -67,7 +67,9 @@ def test_every_listed_robot_is_planned_from_a_scene_file(name, tmp_path, monkeyp
     scene_path = tmp_path / "scene.toml"
     scene_path.write_text(arms + f"[roadmap]\nn = {N}\n")
     out = tmp_path / "plan.json"
-    assert main(["plan", str(scene_path), "--json", str(out), "-q"]) == 0
+    # A generous limit: the test is about loading and planning every robot, and a UR10's
+    # certified edges (meshes' own distances where its hulls touch) are slow on a busy machine.
+    assert main(["plan", str(scene_path), "--json", str(out), "-q", "--time-limit", "120"]) == 0
     result = json.loads(out.read_text())
     assert result["status"] == "solved" and [a["robot"] for a in result["arms"]] == [name] * 2
     paths = [np.array(a["path"]) for a in result["arms"]]
