@@ -10,6 +10,15 @@ pairs a check looks at is the world's rule (:meth:`World.checked_model`).
 Motion results are cached per arm and configuration pair, arm-arm results
 per motion pair; cache hits are counted apart from real evaluations.
 
+A certified evaluator can also *screen* (:meth:`Evaluator.screening`): inside
+that context, motions and arm pairs not yet certified are answered by the
+sampled check, a collision it finds is recorded as a certified collision (the
+samples lie on the motion and the certified geometry contains the URDF
+meshes), and a "free" stays provisional until :meth:`Evaluator.motion_valid`
+or :meth:`Evaluator.arms_apart` certify it outside the context. Roadmap
+planners search while screening and certify only their answer
+(:meth:`lazymapf.problem.Planner.plan`).
+
 Arm-arm checks first go through a sound pre-filter
 (:class:`lazymapf.pairfilter.PairFilter`): arms whose reach spheres never
 meet, and motions whose bounding spheres provably stay apart, are answered
@@ -20,6 +29,8 @@ only, ``Stats.pair_filtered`` the answers the filter gave.
 from __future__ import annotations
 
 import time
+from collections.abc import Iterator
+from contextlib import contextmanager
 from dataclasses import replace
 from itertools import combinations
 from typing import TYPE_CHECKING, Protocol
@@ -175,6 +186,18 @@ class CertifiedMotions:
         ok, n = self.exact.motion_free(q0, q1)
         return ok, visited + n
 
+    def certify(self, q0: np.ndarray, q1: np.ndarray) -> tuple[bool, int]:
+        """:meth:`motion_free` for a motion whose samples are known free (step 2 skipped)."""
+        ok, visited = self.swept.motion_free(q0, q1)
+        if ok:
+            return True, visited
+        ok, n = self.swept.motion_free(q0, q1, self.fine_inflation)
+        visited += n
+        if ok:
+            return True, visited
+        ok, n = self.exact.motion_free(q0, q1)
+        return ok, visited + n
+
 
 class MotionChecker(Protocol):
     """What the evaluator asks of a motion checker (sampled or certified): one
@@ -227,6 +250,12 @@ class Evaluator:
         self.counters = Stats()
         self._motion_cache: dict[tuple, bool] = {}
         self._pair_cache: dict[tuple, bool] = {}
+        # Screening (certified evaluators only): motions and pairs whose samples
+        # are free but which are not certified yet. A sampled collision goes
+        # straight to the caches above (it is a certified collision too).
+        self.screening_active = False
+        self._screened: dict[tuple, bool] = {}
+        self._screened_pairs: dict[tuple, bool] = {}
         self._collision: dict[Scope, CollisionChecker] = {}
         self._motions: dict[Scope, MotionChecker] = {}
         self._make_motions = self._certified_checker if self.certified else self._sampled_checker
@@ -251,6 +280,26 @@ class Evaluator:
         if composite:
             self._collision_checker(self._composite_scope)
             self._motion_checker(self._composite_scope)
+
+    @contextmanager
+    def screening(self) -> Iterator[None]:
+        """Answer motions and pairs by the sampled check until certified (certified evaluators).
+
+        Inside, ``motion_valid`` and ``arms_apart`` answer "free" for a motion
+        whose samples are free and that is not known to collide; outside, they
+        certify as always (a screened motion then skips its sampled step). A
+        sampled collision is a certified collision, so a search on screened
+        answers never drops a certified-free motion. No-op for a sampled
+        evaluator. Composite motions are always certified.
+        """
+        if not self.certified or self.screening_active:
+            yield
+            return
+        self.screening_active = True
+        try:
+            yield
+        finally:
+            self.screening_active = False
 
     # -- building ---------------------------------------------------------
     def _collision_checker(self, scope: Scope) -> CollisionChecker:
@@ -277,10 +326,14 @@ class Evaluator:
         return CertifiedMotions(swept_certifier(self.world, *scope, self.resolution), sampled,
                                 certified_checker(self.world, *scope), FINE_INFLATION)
 
-    def _timed_motion(self, checker: MotionChecker, q0: np.ndarray, q1: np.ndarray) -> bool:
-        """One real motion check, its time and visited configurations counted."""
+    def _timed_motion(self, checker: MotionChecker, q0: np.ndarray, q1: np.ndarray,
+                      how: str = "motion_free") -> bool:
+        """One real motion check, its time and visited configurations counted.
+
+        ``how``: the checker's method (``certify`` for a motion already screened free).
+        """
         t0 = time.perf_counter()
-        ok, checked = checker.motion_free(q0, q1)
+        ok, checked = getattr(checker, how)(q0, q1)
         self.counters.config_checks += checked
         self.counters.time_s += time.perf_counter() - t0
         return ok
@@ -299,24 +352,46 @@ class Evaluator:
         return self._collision_checker(((i,), True)).colliding_pairs(np.asarray(q, dtype=float))
 
     def motion_valid(self, i: int, q0: np.ndarray, q1: np.ndarray) -> bool:
-        """Arm i moving straight from q0 to q1 is free (one edge evaluation, cached)."""
-        key = None
+        """Arm i moving straight from q0 to q1 is free (one edge evaluation, cached).
+
+        While :meth:`screening`, a motion not yet certified is answered by its
+        samples (and certified later, on a call outside the context).
+        """
+        k0, k1 = _key(q0), _key(q1)
+        key = (i, k0, k1) if k0 <= k1 else (i, k1, k0)
         if self.cache_enabled:
-            k0, k1 = _key(q0), _key(q1)
-            key = (i, k0, k1) if k0 <= k1 else (i, k1, k0)
             hit = self._motion_cache.get(key)
             if hit is not None:
                 self.counters.cache_hits += 1
                 return hit
+        screened = self._screened.get(key)
+        if self.screening_active:
+            if screened is not None:
+                self.counters.cache_hits += 1
+                return screened
+            self.counters.edge_evaluations += 1
+            ok = self._timed_motion(self._arm[i].sampled, q0, q1)
+            if ok:
+                self._screened[key] = True
+            else:
+                self._motion_cache[key] = False
+            return ok
         self.counters.edge_evaluations += 1
-        ok = self._timed_motion(self._arm[i], q0, q1)
-        if key is not None:
+        if screened:
+            self.counters.certifications += 1
+            ok = self._timed_motion(self._arm[i], q0, q1, "certify")
+            self._screened[key] = ok  # a failed certificate is seen by later screening
+        else:
+            ok = self._timed_motion(self._arm[i], q0, q1)
+        if self.cache_enabled or screened is not None:
             self._motion_cache[key] = ok
         return ok
 
     def evaluated_motions(self, i: int | None = None) -> set[tuple[bytes, bytes]]:
-        """The configuration pairs whose motions were really evaluated (cache keys)."""
-        return {(k0, k1) for (a, k0, k1) in self._motion_cache if i is None or a == i}
+        """The configuration pairs whose motions were really evaluated (cache keys,
+        screened ones included)."""
+        return {(k0, k1) for (a, k0, k1) in (*self._motion_cache, *self._screened)
+                if i is None or a == i}
 
     # -- arm pairs --------------------------------------------------------
     def _pair_filter(self) -> PairFilter | None:
@@ -343,26 +418,42 @@ class Evaluator:
             return True
         if i > k:
             i, qi0, qi1, k, qk0, qk1 = k, qk0, qk1, i, qi0, qi1
-        key = None
+        key = (i, k, _key(qi0), _key(qi1), _key(qk0), _key(qk1))
         if self.cache_enabled:
-            key = (i, k, _key(qi0), _key(qi1), _key(qk0), _key(qk1))
             hit = self._pair_cache.get(key)
             if hit is not None:
                 self.counters.pair_cache_hits += 1
                 return hit
-        if pf is not None:
+        screened = self._screened_pairs.get(key)
+        if screened is not None and self.screening_active:
+            self.counters.pair_cache_hits += 1
+            return screened
+        if pf is not None and screened is None:
             t0 = time.perf_counter()
             apart = pf.apart(i, qi0, qi1, k, qk0, qk1)
             self.counters.time_s += time.perf_counter() - t0
             if apart:
                 self.counters.pair_filtered += 1
-                if key is not None:
+                if self.cache_enabled:
                     self._pair_cache[key] = True
                 return True
         self.counters.pair_checks += 1
-        ok = self._timed_motion(self._motion_checker(((i, k), False)), np.concatenate([qi0, qk0]),
-                                np.concatenate([qi1, qk1]))
-        if key is not None:
+        checker = self._motion_checker(((i, k), False))
+        q0, q1 = np.concatenate([qi0, qk0]), np.concatenate([qi1, qk1])
+        if self.screening_active:
+            ok = self._timed_motion(checker.sampled, q0, q1)
+            if ok:
+                self._screened_pairs[key] = True
+            else:
+                self._pair_cache[key] = False
+            return ok
+        if screened:
+            self.counters.pair_certifications += 1
+            ok = self._timed_motion(checker, q0, q1, "certify")
+            self._screened_pairs[key] = ok
+        else:
+            ok = self._timed_motion(checker, q0, q1)
+        if self.cache_enabled or screened is not None:
             self._pair_cache[key] = ok
         return ok
 
@@ -396,3 +487,5 @@ class Evaluator:
     def clear_cache(self) -> None:
         self._motion_cache.clear()
         self._pair_cache.clear()
+        self._screened.clear()
+        self._screened_pairs.clear()

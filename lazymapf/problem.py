@@ -8,6 +8,18 @@ clock, adds the evaluator's work done in between to the planner's own
 counters and assembles the :class:`~lazymapf.result.Plan`, solved or not.
 So every planner is timed and counted alike: ``Plan.time_s`` is the query's
 planning time only, ``Plan.stats`` the query's work only.
+
+Deferred certification (the ``deferred_certification`` setting of the roadmap
+planners, with a certified evaluator): the search runs on the evaluator's
+sampled screening (:meth:`~lazymapf.evaluator.Evaluator.screening`), then
+every motion of the answer and every arm pair at every step is certified.
+A motion or pair that fails its certificate is a collision in the
+evaluator's caches from then on, and the search runs again, until an answer
+certifies (or the deadline passes). A sampled collision is a certified
+collision, so the screened search never loses a certified-free motion: each
+round's answer costs at most the certified optimum (eps = 1), and the one
+returned is certified, so it is optimal under certified checks, as the
+eagerly certified search's answer is.
 """
 
 from __future__ import annotations
@@ -103,7 +115,10 @@ class Planner:
         self._setup(problem, evaluator, settings)
         t0 = time.perf_counter()
         before = evaluator.stats()
-        out = self._solve(problem, evaluator, settings, t0 + settings.time_limit)
+        if evaluator.certified and getattr(settings, "deferred_certification", False):
+            out = self._solve_deferred(problem, evaluator, settings, t0 + settings.time_limit)
+        else:
+            out = self._solve(problem, evaluator, settings, t0 + settings.time_limit)
         elapsed = time.perf_counter() - t0
         stats = out.stats
         stats.add(evaluator.stats().minus(before))
@@ -146,6 +161,28 @@ class Planner:
                     raise PlannerError(f"roadmap {i} has {rm.dof} joints, arm {i} "
                                        f"({arm.robot.name}) has {arm.robot.dof}")
 
+    def _solve_deferred(self, problem: Problem, evaluator: Evaluator, settings: PlannerSettings,
+                        deadline: float) -> Outcome:
+        """:meth:`_solve` on screened answers until its answer certifies (module doc)."""
+        stats = Stats()
+        rounds = 0
+        while True:
+            rounds += 1
+            with evaluator.screening():
+                out = self._solve(problem, evaluator, settings, deadline)
+            stats.add(out.stats)
+            out.stats = stats
+            out.extra["certification_rounds"] = rounds
+            if out.status is not Status.SOLVED:
+                return out
+            certified = certify_answer(evaluator, out.paths, deadline)
+            if certified:
+                return out
+            if certified is None:
+                return Outcome(Status.TIMEOUT, stats=stats,
+                               extra={**out.extra, "reason": "the time limit ran out while "
+                                                             "certifying an answer"})
+
     # ------------------------------------------------------------ what planners implement
     def _setup(self, problem: Problem, evaluator: Evaluator, settings: PlannerSettings) -> None:
         """Work before the clock starts (building the checkers the search will use)."""
@@ -157,3 +194,33 @@ class Planner:
 
     def _verify(self, plan: Plan, problem: Problem, evaluator: Evaluator) -> None:
         """Check a solved plan after the clock stopped (not counted in its stats)."""
+
+
+def certify_answer(evaluator: Evaluator, paths: Sequence[np.ndarray],
+                   deadline: float | None = None) -> bool | None:
+    """Certify a screened answer: every arm's motions, then every arm pair at every step.
+
+    ``paths``: one (K, dof_i) array per arm, all of one K (the plan semantics).
+    True when all certify; False at the first that does not (the evaluator
+    remembers it as a collision); None when ``deadline`` passed first.
+    Certified answers come from the evaluator's caches at no cost.
+    """
+    from .multi.conflicts import first_conflict
+    from .search.protocol import OutOfTime
+
+    for i, path in enumerate(paths):
+        for q0, q1 in zip(path[:-1], path[1:]):
+            if deadline is not None and time.perf_counter() > deadline:
+                return None
+            # A wait needs no motion check: its configuration ends the motion before it
+            # (or is the start, checked with the problem).
+            if np.array_equal(q0, q1):
+                continue
+            if not evaluator.motion_valid(i, q0, q1):
+                return False
+    if len(paths) < 2:
+        return True
+    try:
+        return first_conflict(evaluator, list(paths), deadline) is None
+    except OutOfTime:
+        return None

@@ -28,6 +28,10 @@ class Stats:
     ``pair_checks`` counts exact arm-arm checks; ``pair_filtered`` the arm-arm
     questions the evaluator's sound pre-filter answered "apart" without one
     (:mod:`lazymapf.pairfilter`); ``pair_cache_hits`` those answered from the cache.
+    With deferred certification (:meth:`lazymapf.evaluator.Evaluator.screening`)
+    a motion can be checked twice, sampled while searching and certified in the
+    answer: both count in ``edge_evaluations`` (``pair_checks``), the second
+    also in ``certifications`` (``pair_certifications``).
     """
 
     edge_evaluations: int = 0
@@ -39,6 +43,8 @@ class Stats:
     pair_checks: int = 0
     pair_cache_hits: int = 0
     pair_filtered: int = 0
+    certifications: int = 0
+    pair_certifications: int = 0
     time_s: float = 0.0
 
     def add(self, other: Stats) -> None:

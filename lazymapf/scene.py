@@ -424,7 +424,7 @@ def _load_settings(data: dict) -> tuple[dict, dict]:
         if not isinstance(planner["name"], str) or planner["name"] not in planner_names():
             raise SceneError(f"[planner] .name: unknown planner {_show(planner['name'])}; "
                              f"expected one of {', '.join(planner_names())}")
-    for key in ("simplify", "certified", "shortcut"):
+    for key in ("simplify", "certified", "deferred_certification", "shortcut"):
         if key in planner and not isinstance(planner[key], bool):
             raise SceneError(f"[planner] .{key}: expected true or false, got {_show(planner[key])}")
     return dict(roadmap), dict(planner)

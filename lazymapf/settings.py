@@ -12,7 +12,8 @@ Hierarchy::
 
     PlannerSettings           time_limit, seed, resolution, certified, shortcut,
                               shortcut_share, velocity_scale, acceleration_scale (every planner)
-    +-- SearchSettings        + eps, n, fallback  (roadmap searches: leastar, astar, lazysp)
+    +-- SearchSettings        + eps, n, fallback, deferred_certification
+    |                           (roadmap searches: leastar, astar, lazysp)
     |   +-- CBSSettings       + focal_w, wait_cost, max_ct_nodes,  (cbs, cbls)
     |                           high_level, prioritized, prioritized_ct_nodes, prioritized_after,
     |                           prioritized_from_arms, prioritized_searches
@@ -201,7 +202,11 @@ class SearchSettings(PlannerSettings):
     ``eps``: the heuristic is ``eps`` times the L1 distance to the goal (1:
     optimal on the graph); ``n``: roadmap vertices per robot (the facade loads
     or builds that roadmap; a planner given its roadmaps directly ignores it);
-    ``fallback``: the completion fallback of :mod:`lazymapf.completion`.
+    ``fallback``: the completion fallback of :mod:`lazymapf.completion`;
+    ``deferred_certification`` (with ``certified``): search on the sampled
+    check and certify only the answer's motions and arm pairs, searching again
+    when one fails (:mod:`lazymapf.problem`); the answer is certified and, at
+    eps = 1, as cheap as the eagerly certified search's.
     """
 
     eps: float = setting(1.0, within(1, limits.MAX_EPS),
@@ -211,6 +216,10 @@ class SearchSettings(PlannerSettings):
                             "how an arm's query graph grows when its roadmap does not connect "
                             "start and goal: rrtconnect, densify or off (true / false: "
                             "rrtconnect / off)", choices=FALLBACKS)
+    deferred_certification: bool = setting(True, boolean,
+                                           "with certified checks: search on sampled checks and "
+                                           "certify only the answer (false: certify every motion "
+                                           "the search checks)")
 
 
 @dataclass(frozen=True)
