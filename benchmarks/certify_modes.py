@@ -1,0 +1,97 @@
+"""Plain, eagerly certified and deferred-certified checks, alternating in one process.
+
+For every problem and planner, runs the sampled check (``plain``), certified
+checks on every motion the search asks about (``eager``,
+``deferred_certification = false``) and deferred certification (``deferred``,
+the default), each with a fresh evaluator, one after the other, and prints per
+planner and mode the median query time, the median ratio to plain, the share
+of query time spent outside collision checks (``1 - evaluator time / query
+time``) and the median edge evaluations (both tiers; certificates alone in
+brackets).
+
+    python benchmarks/certify_modes.py --single 10000 --multi 10000
+"""
+
+from __future__ import annotations
+
+import argparse
+import statistics
+from pathlib import Path
+
+from lazymapf.evaluator import Evaluator
+from lazymapf.scenegen import generate
+from lazymapf.session import Session
+from lazymapf.validate import dense_contacts
+
+HERE = Path(__file__).parent
+MODES = ("plain", "eager", "deferred")
+
+
+def run(session: Session, planner: str, n: int, eps: float, mode: str) -> dict:
+    overrides = {"n": n, "eps": eps, "certified": mode != "plain", "shortcut": False,
+                 "deferred_certification": mode == "deferred"}
+    name, settings = session.settings(planner, overrides)
+    pl = session.planner(name, settings)
+    ev = Evaluator(session.world, resolution=settings.resolution, certified=mode != "plain")
+    if pl.needs_roadmaps and session.problem.num_arms > 1:
+        ev.prepare(pairs=True)
+    before = ev.stats()
+    plan = pl.plan(session.problem, ev, settings)
+    checks = ev.stats().minus(before).time_s
+    contacts = len(dense_contacts(session.world, plan.paths, settings.resolution)) if plan.solved else 0
+    return {"solved": plan.solved, "time": plan.time_s, "outside": 1 - checks / plan.time_s,
+            "edges": plan.stats.edge_evaluations, "cert": plan.stats.certifications,
+            "cost": plan.cost, "contacts": contacts}
+
+
+def report(label: str, rows: dict[str, list[dict]]) -> None:
+    plain = rows["plain"]
+    for mode in MODES:
+        rs = rows[mode]
+        ratio = statistics.median(r["time"] / p["time"] for r, p in zip(rs, plain))
+        print(f"| {label} | {mode} | {statistics.median(r['time'] for r in rs) * 1e3:.0f} ms | "
+              f"{ratio:.2f}x | {statistics.median(r['outside'] for r in rs) * 100:.0f} % | "
+              f"{statistics.median(r['edges'] for r in rs):.0f} "
+              f"({statistics.median(r['cert'] for r in rs):.0f}) | "
+              f"{sum(r['solved'] for r in rs)}/{len(rs)} | {sum(r['contacts'] for r in rs)} |",
+              flush=True)
+    costs = [(r["cost"], e["cost"]) for r, e in zip(rows["deferred"], rows["eager"]) if r["solved"]]
+    if any(abs(a - b) > 1e-9 * max(1.0, abs(b)) for a, b in costs):
+        print(f"  ({label}: deferred and eager costs differ: {costs})")
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--single", type=int, nargs="*", default=[10000], help="roadmap sizes, one arm")
+    ap.add_argument("--multi", type=int, nargs="*", default=[10000], help="roadmap sizes, CBLS")
+    ap.add_argument("--planners", nargs="*", default=["leastar", "lazysp", "astar"])
+    ap.add_argument("--queries", type=int, default=3)
+    args = ap.parse_args()
+    print("| problems | mode | median time | /plain | outside checks | edges (certificates) "
+          "| solved | contacts |\n|---|---|---|---|---|---|---|---|")
+    singles = generate("tabletop", "panda", args.queries, 208, boxes=8)
+    for n in args.single:
+        for planner in args.planners:
+            rows: dict[str, list[dict]] = {m: [] for m in MODES}
+            for scene in singles:
+                s = Session(scene)
+                for mode in MODES:
+                    rows[mode].append(run(s, planner, n, 1.0, mode))
+            report(f"{planner}, Panda tabletop, N={n}", rows)
+    multis = [("three_pandas", [HERE.parent / "lazymapf/scenes/three_pandas.toml"], 1.0)]
+    for arms, eps in ((2, 1.0), (3, 1.0), (4, 2.0)):
+        multis.append((f"{arms}-Panda work cells q00-q04",
+                       sorted((HERE / f"scenes/workcell-{arms}xpanda-b4-s30{arms}").glob("scene_q0[0-4].toml")),
+                       eps))
+    for n in args.multi:
+        for label, paths, eps in multis:
+            rows = {m: [] for m in MODES}
+            for path in paths:
+                s = Session(path)
+                for mode in MODES:
+                    rows[mode].append(run(s, "cbls", n, eps, mode))
+            report(f"cbls, {label}, eps {eps:g}, N={n}", rows)
+
+
+if __name__ == "__main__":
+    main()
