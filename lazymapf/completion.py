@@ -19,15 +19,17 @@ steps instead:
    no way out a sampling planner could find either.
 3. **Bounded search.** The root search runs until it finds a path, exhausts
    the graph (proved: no path on this graph), or is suspected to be stuck:
-   it has used ``suspect_share`` of the time left (default a tenth), or,
-   when set, ``suspect_after`` real edge evaluations. The default bound is in
-   time because evaluations are not comparable across searches (A* evaluates
-   10-20x more edges than LEA* on the same query, and its answer must stay
-   the same as LEA*'s on the same graph); it is far above what the root
-   search of a connected query usually needs (milliseconds to a second on
-   the shipped scenes, see benchmarks/README.md), and a query the roadmap
-   solves within it is answered exactly as without the fallback. An
-   evaluation bound is deterministic; use it where that matters more.
+   it has expanded ``suspect_after`` vertices (really evaluated motions out
+   of that many distinct vertices; default :data:`DEFAULT_SUSPECT_AFTER`). The bound
+   counts work, not time, so whether the fallback runs does not depend on
+   the machine's load, and it counts vertices rather than edge evaluations
+   because those are comparable across searches: by Proposition 3 LEA*
+   checks motions only out of vertices A* expands, while A* checks every
+   edge of them (10-20x LEA*'s evaluations on the same query). The default
+   is above what 9 in 10 root searches that the roadmap connects need on the
+   hard scenes (median 25; see benchmarks/README.md, issue 15): those are
+   answered exactly as without the fallback, the rest get RRT-Connect's help
+   after a bounded effort instead of spending the time limit.
 4. **Fallback.** The arm's query graph grows and the search runs again on
    it with the time left. ``rrtconnect`` (the default): OMPL RRT-Connect in
    the arm's joint space, on the same evaluator (states: ``config_valid``,
@@ -35,13 +37,19 @@ steps instead:
    the path's states become query-graph vertices, joined in order and to
    every graph vertex within the connection radius by lazy edges, so the
    search can leave the sampled path for shorter roadmap edges. That search
-   is bounded like step 3; if it does not finish, the sampled path itself is
-   the arm's answer (every motion on it was checked).
+   is bounded like step 3 (``suspect_after`` vertices again, counting only
+   motions not checked before, so the budget goes to new ground); if it does not
+   finish, the sampled path itself is the arm's answer (every motion on it
+   was checked).
    ``densify``: rounds of random vertices around the start, the goal and the
    frontier of what the search reached (the reached vertices nearest the
    goal), in boxes that grow each round. After a suspected failure the
    fallback gets at most ``fallback_share`` of the time left and the search
    then continues on whatever graph it has; after a proved one it gets all.
+
+When the deadline passes inside any step, the outcome is a timeout whose
+reason names the arm (:func:`solve_root` never lets the clock's
+``OutOfTime`` escape).
 
 Vertices and edges added by a query live in its :class:`QueryGraph` only; the
 roadmap (and its cache file) is never changed. CBS/CBLS run unchanged on the
@@ -60,31 +68,31 @@ import numpy as np
 
 from .result import SearchResult, Stats, Status
 from .rrt import rrt_connect
-from .search.protocol import valid_until
+from .search.protocol import OutOfTime, valid_until
 
 if TYPE_CHECKING:  # the command line imports FALLBACKS without the collision stack
     from .evaluator import Evaluator
     from .roadmap.graph import QueryGraph
 
 FALLBACKS = ("rrtconnect", "densify", "off")
+# Vertices a root search may expand before it is suspected to be stuck (step 3).
+DEFAULT_SUSPECT_AFTER = 100
 
 
 @dataclass(frozen=True)
 class Completion:
     """How :func:`solve_root` goes past a roadmap that does not connect an arm's query.
 
-    ``method``: one of :data:`FALLBACKS`; ``suspect_after``: real edge
-    evaluations of a root search before the fallback runs (None: only after
-    a proved failure); ``suspect_share``: share of the time left after which
-    the same happens; ``fallback_share``: share of the time left that a
-    fallback after a suspected failure may use; ``escape_step`` (rad, max-norm)
+    ``method``: one of :data:`FALLBACKS`; ``suspect_after``: vertices a root
+    search may expand (distinct vertices out of which it really evaluated
+    motions) before the fallback runs (None: only after a proved failure); ``fallback_share``:
+    share of the time left that a fallback after a suspected failure may use; ``escape_step`` (rad, max-norm)
     and ``escape_directions``: the enclosure test; ``densify_samples`` per
     centre and round, ``densify_rounds``: the densify fallback.
     """
 
     method: str = "rrtconnect"
-    suspect_after: int | None = None
-    suspect_share: float = 0.1
+    suspect_after: int | None = DEFAULT_SUSPECT_AFTER
     fallback_share: float = 0.75
     escape_step: float = 0.1
     escape_directions: int = 32
@@ -97,14 +105,14 @@ class Completion:
         if self.suspect_after is not None and not (isinstance(self.suspect_after, int)
                                                    and self.suspect_after >= 1):
             raise ValueError(f"suspect_after must be a positive integer, got {self.suspect_after!r}")
-        for name in ("suspect_share", "fallback_share"):
-            if not 0 < getattr(self, name) <= 1:
-                raise ValueError(f"{name} must be in (0, 1], got {getattr(self, name)!r}")
+        if not 0 < self.fallback_share <= 1:
+            raise ValueError(f"fallback_share must be in (0, 1], got {self.fallback_share!r}")
 
     @classmethod
     def from_settings(cls, settings) -> Completion:
-        """From a planner's settings: their ``fallback`` method, if they have one."""
-        return cls(method=getattr(settings, "fallback", cls.method))
+        """From a planner's settings: their ``fallback`` and ``fallback_after``, if they have them."""
+        return cls(method=getattr(settings, "fallback", cls.method),
+                   suspect_after=getattr(settings, "fallback_after", DEFAULT_SUSPECT_AFTER))
 
 
 def fallback_method(value) -> str:
@@ -127,23 +135,30 @@ class RootOutcome:
 
 
 class _Suspected(Exception):
-    """The root search spent its evaluation budget."""
+    """The root search expanded as many vertices as its budget allows."""
 
 
 class _Recorder:
     """``valid`` that records the free edges it answered and enforces a budget of
-    real evaluations (the evaluator's counter, so cache hits are free)."""
+    expanded vertices: distinct sources ``u`` of the motions it really evaluated
+    (the evaluator's counter; a search evaluates motions out of a vertex when it
+    expands it, and cache hits are free, so a search after the graph grew
+    spends its budget on new ground)."""
 
     def __init__(self, valid: Callable[[int, int], bool], evaluator: Evaluator, budget: int | None):
         self._valid = valid
-        self._ev = evaluator
-        self._stop = None if budget is None else evaluator.counters.edge_evaluations + budget
+        self._counters = evaluator.counters
+        self._budget = budget
+        self.sources: set[int] = set()
         self.free: list[tuple[int, int]] = []
 
     def __call__(self, u: int, v: int) -> bool:
-        if self._stop is not None and self._ev.counters.edge_evaluations >= self._stop:
-            raise _Suspected
+        before = self._counters.edge_evaluations
         ok = self._valid(u, v)
+        if u not in self.sources and self._counters.edge_evaluations > before:
+            self.sources.add(u)
+            if self._budget is not None and len(self.sources) > self._budget:
+                raise _Suspected
         if ok:
             self.free.append((u, v))
         return ok
@@ -206,95 +221,167 @@ def solve_root(graph: QueryGraph, evaluator: Evaluator, arm: int, search: Callab
     ``eps``, ``deadline`` and ``search_kw``). ``graph`` may grow (see
     :meth:`QueryGraph.augment`). The outcome's ``reason`` says, for a failure,
     which arm and what failed; ``fallback`` what the fallback did, if it ran.
+    A deadline that passes inside it gives a ``TIMEOUT`` outcome (never
+    :class:`~lazymapf.search.protocol.OutOfTime`).
     """
-    completion = completion or Completion()
-    who = f"arm {arm + 1} ({evaluator.world.arms[arm].robot.name})"
-    # The clock is read before every motion check (OutOfTime past the deadline): one
-    # expansion of A* checks every neighbour, more than a short time limit allows.
-    valid = valid_until(deadline, graph.edge_validity(evaluator, arm))
-    stats = Stats()
+    root = _Root(graph, evaluator, arm, search, eps, deadline, seed, completion or Completion(),
+                 search_kw)
+    try:
+        out = root.solve()
+    except OutOfTime:  # the clock, read before a motion check, stopped a search
+        out = RootOutcome(SearchResult(Status.TIMEOUT), root.timeout_reason(), root.info)
+    out.result.stats = root.stats
+    return out
 
-    def run(budget: int | None, until: float = deadline) -> tuple[SearchResult, _Recorder, bool]:
-        """One search; suspected when it stops at ``budget`` or at ``until`` before the deadline."""
-        rec = _Recorder(valid, evaluator, budget)
+
+class _Root:
+    """The state of one :func:`solve_root` call: its steps share the graph, the
+    deadline-checked ``valid``, the accumulated stats and the fallback record."""
+
+    def __init__(self, graph, evaluator, arm, search, eps, deadline, seed, completion, search_kw):
+        self.graph, self.evaluator, self.arm, self.search = graph, evaluator, arm, search
+        self.eps, self.deadline, self.seed, self.completion = eps, deadline, seed, completion
+        self.search_kw = search_kw
+        self.who = f"arm {arm + 1} ({evaluator.world.arms[arm].robot.name})"
+        # The clock is read before every motion check (OutOfTime past the deadline): one
+        # expansion of A* checks every neighbour, more than a short time limit allows.
+        self.valid = valid_until(deadline, graph.edge_validity(evaluator, arm))
+        self.stats = Stats()
+        self.info: dict = {}  # the fallback's record, once it runs
+        self.why: str | None = None  # why the roadmap alone failed, once known
+
+    def run(self, budget: int | None, until: float | None = None) -> tuple[SearchResult, _Recorder]:
+        """One search of at most ``budget`` expanded vertices (``TIMEOUT`` when it stops
+        there, or at ``until``); past the deadline, OutOfTime."""
+        rec = _Recorder(self.valid, self.evaluator, budget)
         try:
-            res = search(graph, rec, eps=eps, deadline=until, **search_kw)
+            res = self.search(self.graph, rec, eps=self.eps, deadline=until or self.deadline,
+                              **self.search_kw)
         except _Suspected:
-            return SearchResult(Status.TIMEOUT), rec, True
-        stats.add(res.stats)
-        return res, rec, res.status is Status.TIMEOUT and until < deadline
+            return SearchResult(Status.TIMEOUT), rec
+        self.stats.add(res.stats)
+        if res.status is Status.TIMEOUT and (until is None or time.perf_counter() >= self.deadline):
+            raise OutOfTime  # the search's own periodic clock saw the deadline
+        return res, rec
 
-    def done(res: SearchResult, reason: str | None = None, fallback: dict | None = None) -> RootOutcome:
-        res.stats = stats
-        return RootOutcome(res, None if res.solved else reason, fallback or {})
+    def timeout_reason(self) -> str:
+        """Why the clock stopped this root search, for a ``TIMEOUT`` outcome."""
+        if not self.why:
+            return f"{self.who}: the time limit ran out in its first search"
+        if "time_s" not in self.info:
+            return f"{self.why}; the time limit ran out in the {self.info['method']} fallback"
+        return (f"{self.why}; {self.info['method']} found no path in {self.info['time_s']:.2f} s "
+                f"and the search on the graph ran out of time")
 
-    # 1-2: endpoints that cannot attach, and enclosed ones.
-    unattached = []
-    for which, v in (("start", graph.start), ("goal", graph.goal)):
-        ok, tried = attaches(graph, valid, v)
-        if ok:
-            continue
-        shut, motions = enclosed(evaluator, arm, graph.config(v), completion.escape_step,
-                                 completion.escape_directions, seed)
-        if shut:
-            return done(SearchResult(Status.NO_SOLUTION),
-                        f"{who} {which} is enclosed: none of its {tried} roadmap edges and none of "
-                        f"{motions} motions of {completion.escape_step:g} rad away from it is free")
-        unattached.append(f"{which} cannot attach to the roadmap ({_attach_text(graph, v, tried)})")
+    def solve(self) -> RootOutcome:
+        completion, graph = self.completion, self.graph
+        who = self.who
 
-    proved = bool(unattached)
-    if unattached:
-        res, rec = SearchResult(Status.NO_SOLUTION), _Recorder(valid, evaluator, None)
-        why = f"{who} {' and '.join(unattached)}"
-    else:
-        # 3: the bounded search.
+        def done(res: SearchResult, reason: str | None = None) -> RootOutcome:
+            return RootOutcome(res, None if res.solved else reason, self.info)
+
+        # 1-2: endpoints that cannot attach, and enclosed ones.
+        unattached = []
+        for which, v in (("start", graph.start), ("goal", graph.goal)):
+            ok, tried = attaches(graph, self.valid, v)
+            if ok:
+                continue
+            shut, motions = enclosed(self.evaluator, self.arm, graph.config(v), completion.escape_step,
+                                     completion.escape_directions, self.seed)
+            if shut:
+                return done(SearchResult(Status.NO_SOLUTION),
+                            f"{who} {which} is enclosed: none of its {tried} roadmap edges and none of "
+                            f"{motions} motions of {completion.escape_step:g} rad away from it is free")
+            unattached.append(f"{which} cannot attach to the roadmap ({_attach_text(graph, v, tried)})")
+
         fallback = completion.method != "off"
-        now = time.perf_counter()
-        res, rec, suspected = run(completion.suspect_after if fallback else None,
-                                  min(deadline, now + completion.suspect_share * (deadline - now))
-                                  if fallback else deadline)
+        rec = _Recorder(self.valid, self.evaluator, None)
+        if unattached:
+            proved = True
+            self.why = f"{who} {' and '.join(unattached)}"
+        else:
+            # 3: the bounded search.
+            res, rec = self.run(completion.suspect_after if fallback else None)
+            if res.solved:
+                return done(res)
+            proved = res.status is Status.NO_SOLUTION
+            self.why = (f"{who}: its roadmap does not connect start and goal (search exhausted)"
+                        if proved else f"{who}: no roadmap path found within "
+                                       f"{completion.suspect_after} expanded vertices")
+        if not fallback:
+            return done(SearchResult(Status.NO_SOLUTION), self.why + "; fallback is off")
+
+        # 4: the fallback.
+        started = time.perf_counter()
+        deadline = self.deadline
+        until = deadline if proved else min(deadline, started + completion.fallback_share * (deadline - started))
+        self.info.update(arm=self.arm, method=completion.method,
+                         trigger="proved" if proved else "suspected")
+        if completion.method == "rrtconnect":
+            res = self._rrtconnect(until)
+        else:
+            res = self._densify(until, rec)
+        self.info["time_s"] = round(time.perf_counter() - started, 4)
         if res.solved:
             return done(res)
-        if res.status is Status.TIMEOUT and not suspected:
-            return done(res, f"{who}: the time limit ran out in its roadmap search")
-        proved = not suspected
-        bound = f"{completion.suspect_share:.0%} of the time left"
-        if completion.suspect_after is not None:
-            bound = f"{completion.suspect_after} edge evaluations or {bound}"
-        why = (f"{who}: its roadmap does not connect start and goal (search exhausted)" if proved else
-               f"{who}: no roadmap path found within {bound}")
-    if completion.method == "off":
-        return done(SearchResult(Status.NO_SOLUTION), why + "; fallback is off")
+        if not proved:
+            # The fallback did not find a way in its share of time: the search goes on.
+            res = self.run(None)[0]
+            if res.solved:
+                return done(res)
+        failed = f"{completion.method} found no path in {self.info['time_s']:.2f} s"
+        status = Status.TIMEOUT if time.perf_counter() >= deadline else Status.NO_SOLUTION
+        return done(SearchResult(status), f"{self.why}; {failed}")
 
-    # 4: the fallback.
-    started = time.perf_counter()
-    until = deadline if proved else min(deadline, started + completion.fallback_share * (deadline - started))
-    info = {"arm": arm, "method": completion.method, "trigger": "proved" if proved else "suspected"}
-    if completion.method == "rrtconnect":
-        chain = _rrt_augment(graph, evaluator, arm, seed, until, info)
+    def _rrtconnect(self, until: float) -> SearchResult:
+        """RRT-Connect's path added to the graph, then the search on the grown graph."""
+        chain = _rrt_augment(self.graph, self.evaluator, self.arm, self.seed, until, self.info)
+        if chain is None:
+            return SearchResult(Status.NO_SOLUTION)
+        # The search improves on the sampled path through roadmap edges, but an
+        # optimal search must rule out every cheaper path first, which can take
+        # long when the sampled path is long: bounded, else the path as sampled.
+        res = self.run(self.completion.suspect_after)[0]
+        if not res.solved:
+            res = _chain_result(self.graph, chain)
+            self.info["answer"] = "sampled path"
+        return res
+
+    def _densify(self, until: float, rec: _Recorder) -> SearchResult:
+        """Rounds of local samples around start, goal and the search's frontier."""
+        graph, completion, arm = self.graph, self.completion, self.arm
+        robot = self.evaluator.world.arms[arm].robot
+        rng = np.random.default_rng(self.seed * 1009 + arm)
+        dof = robot.dof
+        goal_q = graph.config(graph.goal)
+        # Half-width whose mean L1 offset is the connection radius: samples link to the centre's neighbours.
+        width = 2.0 * graph.radius / dof
         res = SearchResult(Status.NO_SOLUTION)
-        if chain is not None:
-            # The search improves on the sampled path through roadmap edges, but an
-            # optimal search must rule out every cheaper path first, which can take
-            # long when the sampled path is long: bounded, else the path as sampled.
-            now = time.perf_counter()
-            res = run(None, min(deadline, now + completion.suspect_share * (deadline - now)))[0]
-            if not res.solved:
-                res = _chain_result(graph, chain)
-                info["answer"] = "sampled path"
-    else:
-        res = _densify_loop(graph, evaluator, arm, seed, until, completion, rec, run, info)
-    info["time_s"] = round(time.perf_counter() - started, 4)
-    if res.solved:
-        return done(res, fallback=info)
-    if not proved:
-        # The fallback did not find a way in its share of time: the search goes on.
-        res = run(None)[0]
-        if res.solved:
-            return done(res, fallback=info)
-    failed = f"{completion.method} found no path in {info['time_s']:.2f} s"
-    status = Status.TIMEOUT if time.perf_counter() >= deadline else Status.NO_SOLUTION
-    return done(SearchResult(status), f"{why}; {failed}", info)
+        added = rounds = 0
+        for r in range(completion.densify_rounds):
+            if time.perf_counter() >= until:
+                break
+            rounds = r + 1
+            reached = rec.reached(graph.start)
+            near_goal = sorted(reached, key=lambda v: float(np.abs(graph.config(v) - goal_q).sum()))[:5]
+            centres = [graph.config(graph.start), goal_q] + [graph.config(v) for v in near_goal]
+            w = width * 1.5 ** r
+            kept = []
+            for c in centres:
+                qs = np.clip(c + rng.uniform(-w, w, size=(completion.densify_samples, dof)),
+                             robot.lower, robot.upper)
+                kept += [q for q in qs if self.evaluator.config_valid(arm, q)]
+            if kept:
+                graph.augment(np.array(kept))
+                added += len(kept)
+            self.info["vertices_added"] = added
+            self.info["rounds"] = rounds
+            res, rec = self.run(completion.suspect_after, until)
+            if res.solved:
+                break
+        self.info["vertices_added"] = added
+        self.info["rounds"] = rounds
+        return res
 
 
 def _attach_text(graph: QueryGraph, v: int, tried: int) -> str:
@@ -334,40 +421,6 @@ def _chain_result(graph: QueryGraph, chain: list[int]) -> SearchResult:
     configs = np.array([graph.config(v) for v in chain])
     cost = float(np.abs(np.diff(configs, axis=0)).sum())
     return SearchResult(Status.SOLVED, list(chain), configs, cost)
-
-
-def _densify_loop(graph: QueryGraph, evaluator: Evaluator, arm: int, seed: int, until: float,
-                  completion: Completion, rec: _Recorder, run, info: dict) -> SearchResult:
-    """Rounds of local samples around start, goal and the search's frontier."""
-    robot = evaluator.world.arms[arm].robot
-    rng = np.random.default_rng(seed * 1009 + arm)
-    dof = robot.dof
-    goal_q = graph.config(graph.goal)
-    # Half-width whose mean L1 offset is the connection radius: samples link to the centre's neighbours.
-    width = 2.0 * graph.radius / dof
-    res = SearchResult(Status.NO_SOLUTION)
-    added = 0
-    for r in range(completion.densify_rounds):
-        if time.perf_counter() >= until:
-            break
-        reached = rec.reached(graph.start)
-        near_goal = sorted(reached, key=lambda v: float(np.abs(graph.config(v) - goal_q).sum()))[:5]
-        centres = [graph.config(graph.start), goal_q] + [graph.config(v) for v in near_goal]
-        w = width * 1.5 ** r
-        kept = []
-        for c in centres:
-            qs = np.clip(c + rng.uniform(-w, w, size=(completion.densify_samples, dof)),
-                         robot.lower, robot.upper)
-            kept += [q for q in qs if evaluator.config_valid(arm, q)]
-        if kept:
-            graph.augment(np.array(kept))
-            added += len(kept)
-        res, rec, _ = run(completion.suspect_after, until)
-        if res.solved:
-            break
-    info["vertices_added"] = added
-    info["rounds"] = r + 1
-    return res
 
 
 def completion_extra(outcomes: list[RootOutcome]) -> dict:

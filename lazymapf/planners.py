@@ -23,10 +23,9 @@ from .completion import Completion, completion_extra, solve_root
 from .evaluator import Evaluator
 from .multi.cbs import ConflictBasedSearch, ExternalConflicts
 from .problem import Outcome, Planner, PlannerError, Problem
-from .result import SearchResult, Status
+from .result import SearchResult
 from .roadmap.graph import QueryGraph, Roadmap
 from .search import astar, lazysp, leastar
-from .search.protocol import OutOfTime
 from .settings import SearchSettings
 
 ENTRY_POINT_GROUP = "lazymapf.planners"
@@ -46,12 +45,9 @@ class SingleArmPlanner(Planner):
     def _solve(self, problem: Problem, evaluator: Evaluator, settings: SearchSettings,
                deadline: float) -> Outcome:
         graph = QueryGraph(self.roadmaps[0], [problem.starts[0], problem.goals[0]])
-        try:
-            out = solve_root(graph, evaluator, 0, type(self).search, eps=settings.eps,
-                             deadline=deadline, seed=settings.seed,
-                             completion=Completion.from_settings(settings))
-        except OutOfTime:  # the deadline passed before a motion check (solve_root reads it)
-            return Outcome(Status.TIMEOUT)
+        out = solve_root(graph, evaluator, 0, type(self).search, eps=settings.eps,
+                         deadline=deadline, seed=settings.seed,
+                         completion=Completion.from_settings(settings))
         res = out.result
         return Outcome(res.status, [res.configs] if res.solved else [], res.stats,
                        completion_extra([out]))

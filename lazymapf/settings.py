@@ -12,7 +12,7 @@ Hierarchy::
 
     PlannerSettings           time_limit, seed, resolution, certified, shortcut,
                               shortcut_share, velocity_scale, acceleration_scale (every planner)
-    +-- SearchSettings        + eps, n, fallback, deferred_certification
+    +-- SearchSettings        + eps, n, fallback, fallback_after, deferred_certification
     |                           (roadmap searches: leastar, astar, lazysp)
     |   +-- CBSSettings       + focal_w, wait_cost, max_ct_nodes,  (cbs, cbls)
     |                           high_level, prioritized, prioritized_ct_nodes, prioritized_after,
@@ -29,7 +29,7 @@ from dataclasses import dataclass, field, fields
 from typing import Any
 
 from . import limits
-from .completion import FALLBACKS, fallback_method
+from .completion import DEFAULT_SUSPECT_AFTER, FALLBACKS, fallback_method
 from .evaluator import DEFAULT_RESOLUTION
 from .roadmap.params import DEFAULT_N
 
@@ -203,6 +203,9 @@ class SearchSettings(PlannerSettings):
     optimal on the graph); ``n``: roadmap vertices per robot (the facade loads
     or builds that roadmap; a planner given its roadmaps directly ignores it);
     ``fallback``: the completion fallback of :mod:`lazymapf.completion`;
+    ``fallback_after``: vertices an arm's first search may expand before that
+    fallback runs (None: only once the search has exhausted the graph). A
+    count of work, not a time, so the answer does not depend on the machine's load.
     ``deferred_certification`` (with ``certified``): search on the sampled
     check and certify only the answer's motions and arm pairs, searching again
     when one fails (:mod:`lazymapf.problem`); the answer is certified and, at
@@ -216,6 +219,10 @@ class SearchSettings(PlannerSettings):
                             "how an arm's query graph grows when its roadmap does not connect "
                             "start and goal: rrtconnect, densify or off (true / false: "
                             "rrtconnect / off)", choices=FALLBACKS)
+    fallback_after: int | None = setting(DEFAULT_SUSPECT_AFTER,
+                                         optional(integer(1, limits.MAX_VERTICES)),
+                                         "vertices an arm's first search may expand before the "
+                                         "fallback runs")
     deferred_certification: bool = setting(True, boolean,
                                            "with certified checks: search on sampled checks and "
                                            "certify only the answer (false: certify every motion "

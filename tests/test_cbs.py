@@ -180,8 +180,8 @@ def test_impossible_time_limit_times_out_promptly(name, swap, roadmap):
     assert result.status is Status.TIMEOUT
     assert time.perf_counter() - t0 < 0.2 + 0.1
     # The reason names the arm whose first search the clock stopped.
-    assert result.extra["reason"].startswith("arm 1 (panda): the time limit of 0.0001 s ran out "
-                                             "in its first search (0 of 2 arms")
+    assert result.extra["reason"] == ("arm 1 (panda): the time limit ran out in its first search "
+                                      "(0 of 2 arms had found a path)")
 
 
 def test_ct_node_limit(swap, roadmap):

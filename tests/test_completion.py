@@ -13,13 +13,13 @@ import pytest
 from independent import assert_dense_valid, assert_plan_shape
 
 from lazymapf.cli import main
-from lazymapf.completion import Completion, solve_root
+from lazymapf.completion import DEFAULT_SUSPECT_AFTER, Completion, solve_root
 from lazymapf.evaluator import Evaluator
 from lazymapf.planners import make_planner
 from lazymapf.result import Plan, Status
 from lazymapf.roadmap import QueryGraph, RoadmapParams, cache_path, get_roadmap
 from lazymapf.scene import load_scene
-from lazymapf.search import leastar
+from lazymapf.search import astar, leastar
 from lazymapf.settings import CBSSettings, SearchSettings, SettingsError
 
 DATA = Path(__file__).parent / "data"
@@ -134,8 +134,8 @@ def test_augment_adds_vertices_to_the_query_graph_only(roadmap):
 
 
 def test_solve_root_suspects_after_its_budget(pocket, roadmap):
-    """A root search stopped by its evaluation budget runs the fallback, and the answer
-    is found on the grown graph."""
+    """A root search stopped by its budget of expanded vertices runs the fallback, and
+    the answer is found on the grown graph."""
     ev = Evaluator(pocket.world)
     p = pocket.problem
     # The pocket goal does not attach, which is known before any search:
@@ -143,13 +143,65 @@ def test_solve_root_suspects_after_its_budget(pocket, roadmap):
     out = solve_root(g, ev, 0, leastar, deadline=float("inf"), completion=Completion(suspect_after=1))
     assert out.result.solved and out.fallback["trigger"] == "proved"
     assert g.num_vertices > roadmap.num_vertices + 2
-    # A query the roadmap does connect, with a budget too small for its search.
+    # A query whose search needs more than one expanded vertex: suspected at once.
     free = QueryGraph(roadmap, [p.starts[0], roadmap.vertices[0] + 1e-3])
     out = solve_root(free, Evaluator(pocket.world), 0, leastar, deadline=float("inf"),
                      completion=Completion(suspect_after=1))
-    assert out.result.solved
-    if out.fallback:
-        assert out.fallback["trigger"] == "suspected"
+    assert out.fallback["trigger"] == "suspected" and out.result.solved
+    assert free.num_vertices > roadmap.num_vertices + 2
+
+
+def test_suspicion_is_a_count_of_work_not_a_time(pocket, roadmap):
+    """The fallback runs after exactly ``suspect_after`` expanded vertices, whatever the
+    clock says: with the budget the roadmap search needs, the answer and the
+    evaluations are those of the plain search; one vertex less runs the fallback."""
+    p = pocket.problem
+
+    def plain_search(goal):
+        """The plain search and the vertices it checks motions out of."""
+        g = QueryGraph(roadmap, [p.starts[0], goal])
+        check, sources = g.edge_validity(Evaluator(pocket.world), 0), set()
+        return leastar(g, lambda u, v: sources.add(u) or check(u, v)), sources
+
+    # The first roadmap vertex the roadmap connects to the start, beyond a few steps.
+    for v in range(0, roadmap.num_vertices, 7):
+        goal = roadmap.vertices[v] + 1e-3
+        res, sources = plain_search(goal)
+        if res.solved and len(sources) > 3:
+            break
+    assert res.solved and len(sources) > 3
+
+    def root(budget):
+        ev = Evaluator(pocket.world)
+        g = QueryGraph(roadmap, [p.starts[0], goal])
+        return solve_root(g, ev, 0, leastar, deadline=float("inf"),
+                          completion=Completion(suspect_after=budget)), ev
+
+    plain, ev = root(None)
+    assert not plain.fallback and plain.result.cost == res.cost
+    lo, hi = 0, len(sources)  # no fallback with as many vertices as the search checks from
+    assert not root(hi)[0].fallback
+    while hi - lo > 1:  # the smallest budget without the fallback
+        mid = (lo + hi) // 2
+        lo, hi = (mid, hi) if root(mid)[0].fallback else (lo, mid)
+    assert hi > 1
+    at, ev_at = root(hi)
+    assert at.result.cost == plain.result.cost
+    assert ev_at.counters.edge_evaluations == ev.counters.edge_evaluations
+    below, _ = root(hi - 1)
+    assert below.fallback["trigger"] == "suspected" and below.result.solved
+
+
+def test_a_deadline_inside_the_root_search_is_a_timeout_with_a_reason(pocket, roadmap):
+    """The clock stopping a root search gives an outcome (not an exception) naming the arm."""
+    p = pocket.problem
+    g = QueryGraph(roadmap, [p.starts[0], roadmap.vertices[0] + 1e-3])
+    out = solve_root(g, Evaluator(pocket.world), 0, leastar, deadline=time.perf_counter() - 1.0)
+    assert out.result.status is Status.TIMEOUT
+    assert out.reason == "arm 1 (panda): the time limit ran out in its first search"
+    # The single-arm planners report it as it is.
+    res, _ = plan("leastar", pocket, roadmap, time_limit=1e-6)
+    assert res.status is Status.TIMEOUT and res.extra["reason"].startswith("arm 1 (panda)")
 
 
 def test_fallback_setting_is_checked():
@@ -161,17 +213,29 @@ def test_fallback_setting_is_checked():
         SearchSettings(fallback="magic")
     with pytest.raises(ValueError, match="suspect_after"):
         Completion(suspect_after=0)
+    assert Completion.from_settings(SearchSettings(fallback_after=7)).suspect_after == 7
+    assert Completion.from_settings(CBSSettings(fallback_after=None)).suspect_after is None
+    assert Completion.from_settings(CBSSettings()).suspect_after == DEFAULT_SUSPECT_AFTER
+    with pytest.raises(SettingsError, match="fallback_after must be an integer >= 1"):
+        SearchSettings(fallback_after=0)
 
 
 def test_sampled_path_is_the_answer_when_the_search_cannot_finish(pocket, roadmap):
-    """With no time for the search on the grown graph, the arm's answer is RRT-Connect's
-    path through the new vertices, and it is collision free."""
+    """When the search on the grown graph cannot finish within its budget, the arm's
+    answer is RRT-Connect's path through the new vertices, and it is collision free;
+    with the budget it needs, the search improves on that path."""
     ev = Evaluator(pocket.world, certified=True)
     p = pocket.problem
     g = QueryGraph(roadmap, [p.starts[0], p.goals[0]])
-    out = solve_root(g, ev, 0, leastar, deadline=time.perf_counter() + 60.0,
-                     completion=Completion(suspect_share=1e-9))
+    # One expanded vertex: A* (which evaluates every edge of the vertices it
+    # expands) cannot finish on the grown graph.
+    out = solve_root(g, ev, 0, astar, deadline=time.perf_counter() + 60.0,
+                     completion=Completion(suspect_after=1))
     assert out.result.solved and out.fallback["answer"] == "sampled path"
+    full = solve_root(QueryGraph(roadmap, [p.starts[0], p.goals[0]]), Evaluator(pocket.world), 0,
+                      astar, deadline=time.perf_counter() + 60.0)
+    assert full.result.solved and "answer" not in full.fallback
+    assert full.result.cost < out.result.cost
     vs = out.result.vertices
     assert vs[0] == g.start and vs[-1] == g.goal and all(v >= roadmap.num_vertices for v in vs[1:-1])
     assert np.array_equal(out.result.configs[0], p.starts[0])

@@ -197,7 +197,10 @@ class ConflictBasedSearch(Planner):
         extra = completion_extra([roots[i] for i in sorted(roots)])
         if best is None:
             if "reason" not in extra:
-                extra["reason"] = _ct_reason(status, stats, settings, problem, roots)
+                extra["reason"] = _ct_reason(status, stats, settings)
+            elif status is Status.TIMEOUT:  # in a root search (roots run in arm order)
+                solved = sum(out.result.solved for out in roots.values())
+                extra["reason"] += f" ({solved} of {problem.num_arms} arms had found a path)"
             return Outcome(status, stats=stats, extra=extra)
         k = max(len(r.vertices) for r in best.results)
         paths = [padded_configs(r.configs, k) for r in best.results]
@@ -448,22 +451,8 @@ class ConflictBasedSearch(Planner):
         return child
 
 
-def _ct_reason(status: Status, stats: Stats, settings: CBSSettings, problem: Problem,
-               roots: dict[int, RootOutcome]) -> str:
+def _ct_reason(status: Status, stats: Stats, settings: CBSSettings) -> str:
     """Why a constraint-tree search ended without a plan that the root searches did not explain."""
-    solved = sum(out.result.solved for out in roots.values())
-    if solved < problem.num_arms:
-        # The arm whose first search ran out of time: it timed out, or the clock
-        # stopped it inside the search (then it has no root outcome yet; roots run in order).
-        stuck = [i for i in sorted(roots) if roots[i].result.status is Status.TIMEOUT]
-        stuck += [i for i in range(problem.num_arms) if i not in roots]
-        if stuck:
-            arm = stuck[0]
-            return (f"arm {arm + 1} ({problem.world.arms[arm].robot.name}): the time limit of "
-                    f"{settings.time_limit:g} s ran out in its first search ({solved} of "
-                    f"{problem.num_arms} arms had found a path)")
-        return (f"the time limit of {settings.time_limit:g} s ran out in the arms' first searches "
-                f"({solved} of {problem.num_arms} arms had found a path)")
     nodes = f"after {stats.ct_nodes} constraint-tree nodes"
     if status is Status.TIMEOUT:
         if settings.max_ct_nodes is not None and stats.ct_nodes >= settings.max_ct_nodes:
