@@ -26,10 +26,11 @@ steps instead:
    because those are comparable across searches: by Proposition 3 LEA*
    checks motions only out of vertices A* expands, while A* checks every
    edge of them (10-20x LEA*'s evaluations on the same query). The default
-   is above what 9 in 10 root searches that the roadmap connects need on the
-   hard scenes (median 25; see benchmarks/README.md, issue 15): those are
-   answered exactly as without the fallback, the rest get RRT-Connect's help
-   after a bounded effort instead of spending the time limit.
+   is twice the median of what the root searches that the roadmap connects
+   need on the hard scenes (25; two in three need at most 50, see
+   benchmarks/README.md, issue 15): those are answered exactly as without
+   the fallback, the rest get RRT-Connect's help after a bounded effort
+   instead of spending the time limit.
 4. **Fallback.** The arm's query graph grows and the search runs again on
    it with the time left. ``rrtconnect`` (the default): OMPL RRT-Connect in
    the arm's joint space, on the same evaluator (states: ``config_valid``,
@@ -76,7 +77,7 @@ if TYPE_CHECKING:  # the command line imports FALLBACKS without the collision st
 
 FALLBACKS = ("rrtconnect", "densify", "off")
 # Vertices a root search may expand before it is suspected to be stuck (step 3).
-DEFAULT_SUSPECT_AFTER = 100
+DEFAULT_SUSPECT_AFTER = 50
 
 
 @dataclass(frozen=True)
