@@ -9,6 +9,13 @@ three arms (Panda + UR5 + xArm7) on a line facing the shelf; five arms
 run with the library's defaults. ``benchmarks/completion.py`` runs them.
 Deterministic: rerunning rewrites the same files.
 
+Queries whose answer is "no path at all" are screened out (:func:`swept_wall`):
+the UR5's joints span +-2 pi, so a uniform start and goal often put its
+shoulder on two sides of the angles at which the upper arm points into the
+floor, which no continuous motion in joint space can cross (every planner
+runs out of time on such a query; the first version of these sets had 13 of
+them among 16 UR5 queries). The Panda and xArm7 sets pass the screen as drawn.
+
     .venv/bin/python benchmarks/make_hard_scenes.py
 """
 
@@ -18,6 +25,8 @@ from pathlib import Path
 
 import numpy as np
 
+from lazymapf.evaluator import Evaluator
+from lazymapf.scene import Scene, SceneError, parse_scene
 from lazymapf.scenegen import (sample_queries, shelf_obstacles, workcell_bases, workcell_obstacles,
                                write_scenes)
 
@@ -39,6 +48,64 @@ def hard_obstacles(rng: np.random.Generator, bases, boxes: int) -> list[dict]:
     return shelf + workcell_obstacles(rng, bases, boxes)[1:]
 
 
+def swept_wall(scene: Scene, step: float = 0.05, completions: int = 64, run: float = 0.3,
+               seed: int = 0) -> tuple[int, str] | None:
+    """A joint value every path of some arm must pass and no configuration there seems free.
+
+    For each arm and joint j, values t between the start's and the goal's
+    q_j (``step`` apart; a path in joint space takes every one of them) are
+    tried with ``completions`` random values of the other joints. A run of at
+    least ``run`` rad of t where every one collides (with itself or the
+    obstacles) is a wall: returns the arm and a description (e.g. "arm 1
+    joint 2 at 0.10..0.40"). A screen for benchmark data, not a proof; it errs
+    towards keeping a query.
+    """
+    ev = Evaluator(scene.world, cache=False)
+    rng = np.random.default_rng(seed)
+    for i, arm in enumerate(scene.world.arms):
+        r = arm.robot
+        s, g = scene.problem.starts[i], scene.problem.goals[i]
+        for j in range(r.dof):
+            lo, hi = sorted((float(s[j]), float(g[j])))
+            wall: list[float] = []
+            for t in np.arange(lo + step, hi, step):
+                qs = r.sample_uniform(rng, completions)
+                qs[:, j] = t
+                if any(ev.config_valid(i, q) for q in qs):
+                    wall = []
+                    continue
+                wall.append(float(t))
+                if wall[-1] - wall[0] >= run:
+                    return i, f"arm {i + 1} joint {j + 1} at {wall[0]:.2f}..{wall[-1]:.2f}"
+    return None
+
+
+def screened(robots, bases, obstacles, rng, queries: int, yaws) -> list[Scene]:
+    """``queries`` scenes of :func:`sample_queries` without a :func:`swept_wall`: the
+    start and goal of an arm with a wall are drawn again from ``rng`` (the other
+    arms keep theirs) until the scene is valid and has none."""
+    scenes = sample_queries(robots, bases, obstacles, rng, queries, yaws=yaws)
+    kept = []
+    for sc in scenes:
+        found = swept_wall(sc)
+        while found is not None:
+            i = found[0]
+            starts = [q.copy() for q in sc.problem.starts]
+            goals = [q.copy() for q in sc.problem.goals]
+            robot = sc.world.arms[i].robot
+            starts[i], goals[i] = robot.sample_uniform(rng), robot.sample_uniform(rng)
+            arms = [{"robot": name, "base": list(map(float, base)), "base_rpy": [0.0, 0.0, float(yaw)],
+                     "start": q0.tolist(), "goal": q1.tolist()}
+                    for name, base, yaw, q0, q1 in zip(robots, bases, yaws, starts, goals)]
+            try:
+                candidate = parse_scene({"arms": arms, "obstacles": obstacles})
+            except SceneError:
+                continue
+            sc, found = candidate, swept_wall(candidate)
+        kept.append(sc)
+    return kept
+
+
 def main() -> None:
     for name, robots, boxes, queries, seed in SETS:
         rng = np.random.default_rng(seed)
@@ -52,7 +119,7 @@ def main() -> None:
             bases = workcell_bases(len(robots), spacing=0.7, layout="ring")
             obstacles = workcell_obstacles(rng, bases, boxes)
             yaws = [float(np.arctan2(b[1], b[0])) for b in bases]
-        scenes = sample_queries(robots, bases, obstacles, rng, queries, yaws=yaws)
+        scenes = screened(robots, bases, obstacles, rng, queries, yaws)
         where = "at a cubby shelf" if len(robots) <= 3 else "in a ring work cell"
         header = (f"{name}: {' + '.join(robots)} {where} among {boxes} random boxes, one of "
                   f"{queries} queries; written by benchmarks/make_hard_scenes.py.")
