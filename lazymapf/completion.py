@@ -25,7 +25,10 @@ steps instead:
    the machine's load, and it counts vertices rather than edge evaluations
    because those are comparable across searches: by Proposition 3 LEA*
    checks motions only out of vertices A* expands, while A* checks every
-   edge of them (10-20x LEA*'s evaluations on the same query). The default
+   edge of them (10-20x LEA*'s evaluations on the same query). A* still
+   expands about twice the vertices LEA* checks motions out of, so it
+   reaches the bound sooner: with it, CBS and CBLS may answer one query on
+   different graphs (``suspect_after=None`` keeps them equal). The default
    is twice the median of what the root searches that the roadmap connects
    need on the hard scenes (25; two in three need at most 50, see
    benchmarks/README.md, issue 15): those are answered exactly as without

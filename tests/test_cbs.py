@@ -127,9 +127,12 @@ def workcells(panda):
 
 
 def test_three_arm_workcell_cbls_equals_cbs(workcells, roadmap):
+    # The completion fallback only after a proof (fallback_after=None): its vertex budget
+    # is reached sooner by A*, which expands every vertex LEA* checks motions out of
+    # and more (lazymapf.completion), so with it the two may answer on different graphs.
     for scene in workcells:
-        a, ev = plan("cbls", scene.problem, roadmap, eps=1.0, time_limit=60)
-        b, _ = plan("cbs", scene.problem, roadmap, eps=1.0, time_limit=60)
+        a, ev = plan("cbls", scene.problem, roadmap, eps=1.0, time_limit=60, fallback_after=None)
+        b, _ = plan("cbs", scene.problem, roadmap, eps=1.0, time_limit=60, fallback_after=None)
         assert a.status == b.status
         if a.solved:
             assert a.extra["objective"] == pytest.approx(b.extra["objective"], rel=1e-9)
