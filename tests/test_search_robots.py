@@ -28,7 +28,10 @@ def tabletop(request, tmp_path_factory):
 
 def plan(name, roadmap, scene, eps=1.0, certified=False):
     ev = Evaluator(scene.world, certified=certified)
-    return make_planner(name, [roadmap]).plan(scene.problem, ev, SearchSettings(eps=eps)), ev
+    # The searches are compared on the roadmap: the completion fallback only after a
+    # proof, since A* reaches its vertex budget (fallback_after) before LEA* does.
+    settings = SearchSettings(eps=eps, fallback_after=None)
+    return make_planner(name, [roadmap]).plan(scene.problem, ev, settings), ev
 
 
 def test_all_searches_find_the_same_optimum(tabletop):
