@@ -5,9 +5,15 @@ facade, in this order:
 
 1. **shortcutting** (:mod:`lazymapf.shortcut`; the ``shortcut`` setting,
    on by default; off returns the planner's raw path, as the paper reports
-   it) under the evaluator that planned, within ``shortcut_share`` of the
-   time limit (default 0.25: 3.75 s of the default 15 s) after the planning
-   time, stopping sooner when it stops improving;
+   it) under the evaluator that planned, within :func:`shortcut_budget`
+   after the planning time: no more than the planning time took
+   (``shortcut_search_ratio``, default 1; at least :data:`SHORTCUT_FLOOR_S`)
+   and no more than ``shortcut_share`` of the time limit (default 0.25:
+   3.75 s of the default 15 s), stopping sooner when it stops improving.
+   The biggest cuts come first, so a short bound costs little length; but
+   when the bound ends it, the answer depends on how fast the machine is
+   (``shortcut_search_ratio = None`` for an answer that depends on the
+   seed only, unless the share runs out);
 2. **timing** (:mod:`lazymapf.trajectory`): the time-optimal trajectory of
    the returned path under the arms' velocity and acceleration limits.
 
@@ -28,7 +34,19 @@ from .shortcut import ShortcutSettings, shortcut
 from .trajectory import DEFAULT_SAMPLE_PERIOD, time_parameterize
 from .world import World
 
-__all__ = ["finish_plan"]
+__all__ = ["SHORTCUT_FLOOR_S", "finish_plan", "shortcut_budget"]
+
+SHORTCUT_FLOOR_S = 0.05
+"""Seconds shortcutting may always take, however fast the planner was (a few cuts' checks)."""
+
+
+def shortcut_budget(settings: PlannerSettings, planning_s: float) -> float:
+    """Seconds shortcutting may take after a plan that took ``planning_s`` to find."""
+    budget = settings.shortcut_share * settings.time_limit
+    if settings.shortcut_search_ratio is not None:
+        budget = min(budget, max(settings.shortcut_search_ratio * planning_s, SHORTCUT_FLOOR_S))
+    return budget
+
 
 def finish_plan(plan: Plan, world: World, evaluator: Evaluator, settings: PlannerSettings, *,
                 sample_period: float = DEFAULT_SAMPLE_PERIOD,
@@ -42,7 +60,7 @@ def finish_plan(plan: Plan, world: World, evaluator: Evaluator, settings: Planne
         return plan
     paths, cost, info = plan.paths, plan.cost, None
     if settings.shortcut:
-        res = shortcut(plan.paths, evaluator, time_budget=settings.shortcut_share * settings.time_limit,
+        res = shortcut(plan.paths, evaluator, time_budget=shortcut_budget(settings, plan.time_s),
                        seed=settings.seed, settings=shortcut_settings)
         paths, cost, info = res.paths, res.cost, res.as_dict()
         del info["raw_cost"], info["shortcut_cost"]  # the plan's raw_cost and cost

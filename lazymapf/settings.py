@@ -11,7 +11,8 @@ chosen planner does not take.
 Hierarchy::
 
     PlannerSettings           time_limit, seed, resolution, certified, shortcut,
-                              shortcut_share, velocity_scale, acceleration_scale (every planner)
+                              shortcut_share, shortcut_search_ratio, velocity_scale,
+                              acceleration_scale (every planner)
     +-- SearchSettings        + eps, n, fallback, fallback_after, deferred_certification
     |                           (roadmap searches: leastar, astar, lazysp)
     |   +-- CBSSettings       + focal_w, wait_cost, max_ct_nodes,  (cbs, cbls)
@@ -147,7 +148,10 @@ class PlannerSettings:
     What happens to a solved plan (:mod:`lazymapf.postprocess`):
     ``shortcut``: shorten it by coordinated shortcutting (False: the
     planner's raw path); ``shortcut_share``: the share of ``time_limit``
-    shortcutting may take after planning; ``velocity_scale`` and
+    shortcutting may take after planning; ``shortcut_search_ratio``: and no more
+    than this many times the planning time (at least
+    :data:`lazymapf.postprocess.SHORTCUT_FLOOR_S`; None: no such bound);
+    ``velocity_scale`` and
     ``acceleration_scale``: factors in (0, 1] on the joint limits its
     trajectory is timed under.
     """
@@ -166,6 +170,9 @@ class PlannerSettings:
                                             "(no-: the planner's raw path, as the paper)")
     shortcut_share: float = setting(0.25, fraction,
                                     "share of time_limit that shortcutting may take, in (0, 1]")
+    shortcut_search_ratio: float | None = setting(
+        1.0, optional(within(0, 1000, open_lo=True)),
+        "shortcutting may take this many times the planning time (at least 0.05 s); none: no such bound")
     velocity_scale: float = setting(1.0, fraction, "factor in (0, 1] on the joint velocity limits")
     acceleration_scale: float = setting(1.0, fraction,
                                         "factor in (0, 1] on the joint acceleration limits")

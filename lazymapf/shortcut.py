@@ -28,16 +28,24 @@ consecutive steps along one straight line are certified as one motion: a
 certificate covers every part of it). Motions of the current plan are valid
 by construction and are not asked again.
 
-Order of work: first the biggest cuts (the whole plan straight for all arms,
-then for each arm alone), then random windows, the arm drawn in proportion
-to how much longer its path is than its straight line; a random candidate is
-checked only if it would gain at least ``min_progress`` of the cost. That
+Order of work: the biggest cuts first. A greedy pass ranks every window
+of whole steps by what it would gain (for all arms at once and for each arm
+alone; only minimal windows, see :meth:`Shortcutter.ranked`; ranking checks
+nothing) and checks the best one not yet refused, re-ranking after every
+kept cut, until no window left gains ``min_progress`` of the cost. Then
+random windows between any two instants refine it, the arm drawn in
+proportion to how much longer its path is than its straight line; a random
+candidate is checked only if it would gain at least ``min_progress``. That
 phase stops when ``patience`` candidates in a row brought nothing, when the
 plan is within ``tolerance`` of its lower bound (every arm straight), after
-``max_attempts`` candidates, or at its share of the time bound. Then steps
-in which no arm moves are dropped, a corner pass straightens the composite
-path across single corners where it can (the timed trajectory stops at
-every corner), and runs of steps along one straight composite line are
+``max_attempts`` candidates, or at its share of the time bound. With a
+certified evaluator that can screen (sampled checks first, certificates
+later), every motion of a candidate is first screened by its samples, and
+only a candidate whose samples are all free is certified: most candidates
+are refused, and a sampled collision is a certified collision, so refusals
+cost no certificates. Then steps in which no arm moves are dropped, a
+corner pass straightens the composite path across single corners where it
+can (the timed trajectory stops at every corner), and runs of steps along one straight composite line are
 re-spaced evenly, no longer than the input's longest step.
 
 Guarantees: start and goal are kept bit for bit; a candidate is kept only if
@@ -45,9 +53,10 @@ it is shorter (the corner pass: not longer, by the triangle inequality), so
 the cost never grows; the plan stays valid after every kept candidate, so
 stopping anywhere (deadline) leaves a valid plan; one seed gives one answer
 (a ``numpy`` Generator draws every random choice; only a deadline cut can
-end a run early). Time: the caller's bound (the facade: ``shortcut_share``
-of the time limit, see :mod:`lazymapf.postprocess`), of which the random
-cuts may use ``1 - corner_share``.
+end a run early). Time: the caller's bound (the facade: no more than the
+planning took, and no more than ``shortcut_share`` of the time limit, see
+:func:`lazymapf.postprocess.shortcut_budget`), of which the cuts may use
+``1 - corner_share``.
 """
 
 from __future__ import annotations
@@ -74,16 +83,17 @@ class ShortcutSettings:
 
     ``patience``: random candidates in a row without progress (a gain of at
     least ``min_progress`` of the current cost) before it stops (default
-    ``12 + 4 * arms``); ``max_attempts``: candidates in all. ``min_gain``: a
-    structured cut must shorten the plan by more than this fraction of its
-    cost to be kept (each kept cut costs checks and grid points).
+    ``2 + 2 * arms``: the greedy pass before it made the big cuts);
+    ``max_attempts``: candidates in all. ``min_gain``: a structured cut
+    must shorten the plan by more than this fraction of its cost to be kept
+    (each kept cut costs checks and grid points).
     ``tolerance``: it also stops once the plan is within this fraction of
     its lower bound, every arm straight from start to goal.
     ``composite_share``: share of the random candidates that move all arms
     at once (the rest move one arm); ``draws``: random candidates drawn per
     attempt, of which only the one that gains most is checked.
     ``corner_share``: share of the time bound kept for the corner pass
-    (:meth:`Shortcutter.pull_corners`), which the random cuts may not use.
+    (:meth:`Shortcutter.pull_corners`), which the cuts may not use.
     """
 
     patience: int | None = None
@@ -96,7 +106,7 @@ class ShortcutSettings:
     min_progress: float = 0.002
 
     def patience_for(self, num_arms: int) -> int:
-        return int(self.patience) if self.patience is not None else 12 + 4 * num_arms
+        return int(self.patience) if self.patience is not None else 2 + 2 * num_arms
 
 
 @dataclass
@@ -209,6 +219,16 @@ class Shortcutter:
                        for s in range(hi - lo)]
                 both = np.hstack([np.diff(P[i][lo:hi + 1], axis=0), np.diff(P[j][lo:hi + 1], axis=0)])
                 pairs += [(i, j, a, b) for a, b in self._runs(both, new)]
+        # Certified: every new motion's samples first (cheap; a sampled collision is a
+        # certified one), so a refused candidate costs no certificates.
+        screening = getattr(self.ev, "screening", None) if self.ev.certified else None
+        if screening is not None:
+            with screening():
+                if not self._all_valid(P, lo, motions, pairs):
+                    return False
+        return self._all_valid(P, lo, motions, pairs)
+
+    def _all_valid(self, P: list[np.ndarray], lo: int, motions: list, pairs: list) -> bool:
         # self and obstacles first: cheaper, and most refusals come from there
         for i, a, b in motions:
             self._check_time()
@@ -225,13 +245,8 @@ class Shortcutter:
         steps along one line that contain a new step."""
         if not self.ev.certified:
             return [(s, s + 1) for s, fresh in enumerate(new) if fresh]
-        out, a = [], 0
-        for s in range(1, len(new) + 1):
-            if s == len(new) or not same_direction(steps[s - 1], steps[s]):
-                if any(new[a:s]):
-                    out.append((a, s))
-                a = s
-        return out
+        cuts = [0] + [s + 1 for s in np.flatnonzero(~_along(steps))] + [len(new)]
+        return [(a, b) for a, b in zip(cuts[:-1], cuts[1:]) if any(new[a:b])]
 
     def _accept(self, P: list[np.ndarray], lo: int, hi: int) -> None:
         self.paths = P
@@ -362,26 +377,90 @@ class Shortcutter:
         """Per arm: how much longer its path is than its straight line."""
         return np.array([path_length(p) - float(np.abs(p[-1] - p[0]).sum()) for p in self.paths])
 
+    def ranked(self) -> list[tuple[float, int, int, int, int]]:
+        """Whole-step window candidates, largest gain first: (gain, kind, arm, a, b).
+
+        kind 0: all arms straight over steps a..b (arm -1); kind 1: arm
+        ``arm`` alone (its window must hold a grid point). Only minimal
+        windows: moving either end inwards by one grid point loses gain, so
+        a window never holds steps along which the candidate changes
+        nothing (they would only cost checks). Computing them checks nothing.
+        """
+        P = self.paths
+        K = len(P[0])
+        eps = 1e-9 * max(self.cost, 1.0)
+
+        def minimal(g: np.ndarray) -> np.ndarray:
+            ok = np.triu(g > eps, 1)
+            ok[:-1, :] &= g[:-1, :] > g[1:, :] + eps
+            ok[:, 1:] &= g[:, 1:] > g[:, :-1] + eps
+            return ok
+
+        out: list[tuple[float, int, int, int, int]] = []
+        comp = np.zeros((K, K))
+        for i, p in enumerate(P):
+            cum = np.concatenate([[0.0], np.cumsum(np.abs(np.diff(p, axis=0)).sum(axis=1))])
+            # gain[a, b]: length over steps a..b minus the straight line's
+            g = cum[None, :] - cum[:, None] - np.abs(p[:, None, :] - p[None, :, :]).sum(axis=2)
+            comp += g
+            a, b = np.nonzero(np.triu(minimal(g), 2))
+            out += [(float(g[x, y]), 1, i, int(x), int(y)) for x, y in zip(a, b)]
+        a, b = np.nonzero(minimal(comp))
+        out += [(float(comp[x, y]), 0, -1, int(x), int(y)) for x, y in zip(a, b)]
+        out.sort(key=lambda c: (-c[0], c[1], c[2], c[3], c[4]))
+        return out
+
+    def greedy(self) -> None:
+        """Whole-step windows, the largest gain first, until none left gains ``min_progress``.
+
+        A refused candidate is not asked again while the plan over its
+        window is unchanged; one arm's cut tries progress-preserving spacing
+        first, then uniform.
+        """
+        s = self.settings
+        refused: set[tuple] = set()
+        while self.attempts < s.max_attempts and not self._close_enough():
+            need = s.min_progress * self.cost
+            kept = False
+            for gain, kind, i, a, b in self.ranked():
+                if gain <= need:
+                    break
+                window = b"".join(p[a:b + 1].tobytes() for p in self.paths)
+                for progress in ((False,) if kind == 0 else (True, False)):
+                    key = (kind, i, progress, a, b, window)
+                    if key in refused:
+                        continue
+                    self._check_time()
+                    cand = (self.composite_candidate(float(a), float(b)) if kind == 0 else
+                            self.arms_candidate([i], float(a), float(b), progress))
+                    kept = self.attempt(cand, min_gain=need)
+                    if kept:
+                        break
+                    refused.add(key)
+                if kept:
+                    break
+            if not kept:
+                return
+
+    def _close_enough(self) -> bool:
+        """Within ``tolerance`` of the lower bound (every arm straight), or no excess left."""
+        s = self.settings
+        return bool(self.excess().clip(0.0).sum() <= max(s.min_gain * self.cost,
+                                                         s.tolerance * self.lower_bound))
+
     def run(self) -> str:
         K = len(self.paths[0])
         if K < 3 and self.excess().max(initial=0.0) <= self.settings.min_gain * self.cost:
             return "nothing"
         s = self.settings
         try:
-            # the biggest cuts first: the whole plan for everyone, then arm by arm
-            if not self.try_composite(0.0, K - 1.0):
-                for i in map(int, np.argsort(-self.excess(), kind="stable")):
-                    if self.excess()[i] <= s.min_gain * self.cost:
-                        continue
-                    end = len(self.paths[0]) - 1.0
-                    if not self.try_arms([i], 0.0, end, progress=True):
-                        self.try_arms([i], 0.0, end, progress=False)
+            # the biggest cuts first, greedily over whole steps; then random windows
+            self.greedy()
             patience, idle = s.patience_for(self.n), 0
             while idle < patience:
                 if self.attempts >= s.max_attempts:
                     return "attempts"
-                if self.excess().clip(0.0).sum() <= max(s.min_gain * self.cost,
-                                                        s.tolerance * self.lower_bound):
+                if self._close_enough():
                     return "converged"
                 self._check_time()
                 before = self.cost
@@ -459,6 +538,15 @@ class Shortcutter:
         except _OutOfTime:
             out.append(comp[k + 1:])
         self.paths = _split_columns(np.concatenate(out, axis=0), dofs)
+
+
+def _along(steps: np.ndarray, tol: float = 1e-9) -> np.ndarray:
+    """Per pair of consecutive rows of ``steps``: both nonzero and along one line in one
+    direction (:func:`lazymapf.metric.same_direction`, for all pairs at once)."""
+    d0, d1 = steps[:-1], steps[1:]
+    n0, n1 = np.abs(d0).max(axis=1, initial=0.0), np.abs(d1).max(axis=1, initial=0.0)
+    dev = np.abs(d0 * n1[:, None] - d1 * n0[:, None]).max(axis=1, initial=0.0)
+    return (n0 > 0.0) & (n1 > 0.0) & (dev <= tol * n0 * n1)
 
 
 def _split_columns(comp: np.ndarray, dofs: Sequence[int]) -> list[np.ndarray]:

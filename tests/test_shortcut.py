@@ -186,3 +186,69 @@ def test_rejects_mismatched_input(swap):
         shortcut([np.zeros((3, 7))], ev)
     with pytest.raises(ValueError):
         shortcut([np.zeros((3, 7)), np.zeros((2, 7))], ev)
+
+
+# ---------------------------------------------------------------- the greedy pass and its pieces
+def test_ranked_windows_are_minimal_and_gain_what_they_say(workcell, panda_roadmap):
+    plan, ev = solve("cbls", workcell.problem, panda_roadmap, certified=False)
+    sc = _shortcutter(plan.paths, ev)
+    ranked = sc.ranked()
+    assert ranked, "a raw roadmap plan has windows to straighten"
+    gains = [c[0] for c in ranked]
+    assert gains == sorted(gains, reverse=True)
+
+    def gain(kind, i, a, b):
+        cand = (sc.composite_candidate(float(a), float(b)) if kind == 0 else
+                sc.arms_candidate([i], float(a), float(b), progress=False))
+        return cand[3]
+
+    K = len(sc.paths[0])
+    for g, kind, i, a, b in ranked:
+        assert 0 <= a < b <= K - 1 and (kind == 0 or b - a >= 2)
+        # the gain is the candidate's own, computed without building it
+        assert g == pytest.approx(gain(kind, i, a, b), rel=1e-9, abs=1e-9)
+        # minimal: moving an end inwards loses gain
+        for a2, b2 in ((a + 1, b), (a, b - 1)):
+            if b2 - a2 >= (1 if kind == 0 else 2):
+                assert gain(kind, i, a2, b2) < g - 1e-12
+    # ranking changed nothing
+    for p, q in zip(sc.paths, plan.paths):
+        np.testing.assert_array_equal(p, q)
+
+
+def test_straight_plan_ranks_nothing(swap):
+    ev = Evaluator(swap.world, certified=False)
+    straight = [np.linspace(swap.starts[i], swap.goals[i], 4) for i in range(2)]
+    assert _shortcutter(straight, ev).ranked() == []
+
+
+def test_runs_along_one_line_match_same_direction():
+    from lazymapf.metric import same_direction
+    from lazymapf.shortcut import _along
+
+    rng = np.random.default_rng(5)
+    base = rng.normal(size=(1, 6))
+    for _ in range(200):
+        n = int(rng.integers(2, 8))
+        # a mix of steps along one line (scaled, some reversed), zero steps and others
+        kind = rng.integers(0, 4, size=n)
+        steps = np.where(kind[:, None] == 0, base * rng.uniform(0.1, 3.0, size=(n, 1)),
+                         np.where(kind[:, None] == 1, -base, np.where(kind[:, None] == 2, 0.0,
+                                                                      rng.normal(size=(n, 6)))))
+        expect = [same_direction(steps[s], steps[s + 1]) for s in range(n - 1)]
+        assert _along(steps).tolist() == expect
+
+
+def test_shortcut_budget_is_the_smaller_bound():
+    from lazymapf.postprocess import SHORTCUT_FLOOR_S, shortcut_budget
+    from lazymapf.settings import PlannerSettings
+
+    s = PlannerSettings(time_limit=10.0, shortcut_share=0.25)
+    assert s.shortcut_search_ratio == 1.0
+    assert shortcut_budget(s, 0.8) == pytest.approx(0.8)  # as long as the search took
+    assert shortcut_budget(s, 7.0) == pytest.approx(2.5)  # the share of the limit
+    assert shortcut_budget(s, 0.0) == pytest.approx(SHORTCUT_FLOOR_S)  # never less than the floor
+    assert shortcut_budget(s.replace(shortcut_search_ratio=2.0), 0.8) == pytest.approx(1.6)
+    assert shortcut_budget(s.replace(shortcut_search_ratio=None), 0.01) == pytest.approx(2.5)
+    with pytest.raises(Exception):
+        PlannerSettings(shortcut_search_ratio=0.0)
