@@ -12,8 +12,8 @@ facade, in this order:
    3.75 s of the default 15 s), stopping sooner when it stops improving.
    The biggest cuts come first, so a short bound costs little length; but
    when the bound ends it, the answer depends on how fast the machine is
-   (``shortcut_search_ratio = None`` for an answer that depends on the
-   seed only, unless the share runs out);
+   (a large ``shortcut_search_ratio`` leaves the share only, and an answer
+   that depends on the seed alone unless the share runs out);
 2. **timing** (:mod:`lazymapf.trajectory`): the time-optimal trajectory of
    the returned path under the arms' velocity and acceleration limits.
 
@@ -42,10 +42,8 @@ SHORTCUT_FLOOR_S = 0.05
 
 def shortcut_budget(settings: PlannerSettings, planning_s: float) -> float:
     """Seconds shortcutting may take after a plan that took ``planning_s`` to find."""
-    budget = settings.shortcut_share * settings.time_limit
-    if settings.shortcut_search_ratio is not None:
-        budget = min(budget, max(settings.shortcut_search_ratio * planning_s, SHORTCUT_FLOOR_S))
-    return budget
+    return min(settings.shortcut_share * settings.time_limit,
+               max(settings.shortcut_search_ratio * planning_s, SHORTCUT_FLOOR_S))
 
 
 def finish_plan(plan: Plan, world: World, evaluator: Evaluator, settings: PlannerSettings, *,

@@ -150,7 +150,8 @@ class PlannerSettings:
     planner's raw path); ``shortcut_share``: the share of ``time_limit``
     shortcutting may take after planning; ``shortcut_search_ratio``: and no more
     than this many times the planning time (at least
-    :data:`lazymapf.postprocess.SHORTCUT_FLOOR_S`; None: no such bound);
+    :data:`lazymapf.postprocess.SHORTCUT_FLOOR_S`; a large value leaves
+    only the share);
     ``velocity_scale`` and
     ``acceleration_scale``: factors in (0, 1] on the joint limits its
     trajectory is timed under.
@@ -170,9 +171,9 @@ class PlannerSettings:
                                             "(no-: the planner's raw path, as the paper)")
     shortcut_share: float = setting(0.25, fraction,
                                     "share of time_limit that shortcutting may take, in (0, 1]")
-    shortcut_search_ratio: float | None = setting(
-        1.0, optional(within(0, 1000, open_lo=True)),
-        "shortcutting may take this many times the planning time (at least 0.05 s); none: no such bound")
+    shortcut_search_ratio: float = setting(
+        1.0, within(0, 1000, open_lo=True),
+        "shortcutting may take at most this many times the planning time (at least 0.05 s)")
     velocity_scale: float = setting(1.0, fraction, "factor in (0, 1] on the joint velocity limits")
     acceleration_scale: float = setting(1.0, fraction,
                                         "factor in (0, 1] on the joint acceleration limits")

@@ -177,6 +177,9 @@ class Shortcutter:
         self.step_len = max(_max_step(self.paths), evaluator.resolution)
         # inserted grid points are at least this far (max-norm) from their neighbours
         self.snap = evaluator.resolution / 5.0
+        # arm pairs that can touch at all (the others need no pair checks)
+        self.pairs = [(i, j) for i in range(self.n) for j in range(i + 1, self.n)
+                      if evaluator.arms_can_touch(i, j)]
         self.known_motion: set[tuple] = set()
         self.known_pair: set[tuple] = set()
         self._learn(self.paths, 0, len(self.paths[0]) - 1)
@@ -192,8 +195,8 @@ class Shortcutter:
             keys = [(_key(p[k]), _key(p[k + 1])) for p in P]
             for i in range(self.n):
                 self.known_motion.add((i,) + keys[i])
-                for j in range(i + 1, self.n):
-                    self.known_pair.add((i, j) + keys[i] + keys[j])
+            for i, j in self.pairs:
+                self.known_pair.add((i, j) + keys[i] + keys[j])
 
     def _check_time(self) -> None:
         if time.perf_counter() >= self.deadline:
@@ -207,18 +210,19 @@ class Shortcutter:
         line, or two arms' simultaneous lines) are checked as one motion: a
         certificate holds for every part of the motion it covers.
         """
-        keys = [[(_key(p[k]), _key(p[k + 1])) for p in P] for k in range(lo, hi)]
+        span = range(hi - lo)
+        keys = [[(_key(p[k]), _key(p[k + 1])) for k in range(lo, hi)] for p in P]
+        steps = [np.diff(p[lo:hi + 1], axis=0) for p in P]
         motions = []  # (arm, a, b): arm's motion over steps lo+a .. lo+b
         for i in range(self.n):
-            new = [(i,) + keys[s][i] not in self.known_motion for s in range(hi - lo)]
-            motions += [(i, a, b) for a, b in self._runs(np.diff(P[i][lo:hi + 1], axis=0), new)]
+            new = [(i,) + keys[i][s] not in self.known_motion for s in span]
+            if any(new):
+                motions += [(i, a, b) for a, b in self._runs(steps[i], new)]
         pairs = []  # (i, j, a, b)
-        for i in range(self.n):
-            for j in range(i + 1, self.n):
-                new = [(i, j) + keys[s][i] + keys[s][j] not in self.known_pair
-                       for s in range(hi - lo)]
-                both = np.hstack([np.diff(P[i][lo:hi + 1], axis=0), np.diff(P[j][lo:hi + 1], axis=0)])
-                pairs += [(i, j, a, b) for a, b in self._runs(both, new)]
+        for i, j in self.pairs:
+            new = [(i, j) + keys[i][s] + keys[j][s] not in self.known_pair for s in span]
+            if any(new):
+                pairs += [(i, j, a, b) for a, b in self._runs(np.hstack([steps[i], steps[j]]), new)]
         # Certified: every new motion's samples first (cheap; a sampled collision is a
         # certified one), so a refused candidate costs no certificates.
         screening = getattr(self.ev, "screening", None) if self.ev.certified else None

@@ -249,6 +249,6 @@ def test_shortcut_budget_is_the_smaller_bound():
     assert shortcut_budget(s, 7.0) == pytest.approx(2.5)  # the share of the limit
     assert shortcut_budget(s, 0.0) == pytest.approx(SHORTCUT_FLOOR_S)  # never less than the floor
     assert shortcut_budget(s.replace(shortcut_search_ratio=2.0), 0.8) == pytest.approx(1.6)
-    assert shortcut_budget(s.replace(shortcut_search_ratio=None), 0.01) == pytest.approx(2.5)
+    assert shortcut_budget(s.replace(shortcut_search_ratio=1000.0), 0.01) == pytest.approx(2.5)
     with pytest.raises(Exception):
         PlannerSettings(shortcut_search_ratio=0.0)
