@@ -1,11 +1,14 @@
 """Shortcutting and timing, measured: raw vs shortcut cost, shortcut time, trajectory duration.
 
-For every query: CBLS (raw, then shortcut and timed), RRT-Connect (raw, then
-the same shortcutter and timing) and RRT-Connect with OMPL's simplifier
-(``simplify``), each through the facade with its defaults (certified,
-resolution 0.05, N = 1000, 15 s) and a fresh evaluator per run; the
-post-processing is the facade's own (:func:`lazymapf.postprocess.finish_plan`). Writes one CSV row per run and prints
-per-set means and ratios.
+For every query: CBLS (raw, then shortcut and timed, within the facade's
+default bound: no longer than the search took), CBLS again with that bound
+lifted (``cbls-unbounded``: ``shortcut_search_ratio`` 1000, only the share
+of the limit left), RRT-Connect (raw, then the same shortcutter and timing)
+and RRT-Connect with OMPL's simplifier (``simplify``), each through the
+facade with its defaults (certified, resolution 0.05, N = 10000, 15 s) and a
+fresh evaluator per run; the post-processing is the facade's own
+(:func:`lazymapf.postprocess.finish_plan`). Writes one CSV row per run and
+prints per-set means and ratios.
 
     .venv/bin/python benchmarks/shortcut_compare.py --queries 5 --out DIR
 
@@ -44,14 +47,17 @@ def scene_sets(queries: int):
         yield f"tabletop-{robot}-8", generate_scenes(spec)
 
 
-def run(session: Session, planner: str, time_limit: float, n: int, simplify: bool = False,
-        post: bool = True) -> dict:
+def run(session: Session, planner: str, time_limit: float, n: int | None, simplify: bool = False,
+        post: bool = True, label: str | None = None, **post_settings) -> dict:
     """Plan raw (the facade, shortcut off), then post-process as the facade does."""
     over = {"time_limit": time_limit, "shortcut": False}
-    over.update({"simplify": True} if simplify else {"n": n} if planner != "rrtconnect" else {})
+    if simplify:
+        over["simplify"] = True
+    elif planner != "rrtconnect" and n is not None:
+        over["n"] = n
     name, settings = session.settings(planner, over)
     raw = session.plan(name, settings)
-    row = {"planner": planner + ("+simplify" if simplify else ""), "status": str(raw.status),
+    row = {"planner": label or planner + ("+simplify" if simplify else ""), "status": str(raw.status),
            "search_s": raw.time_s}
     if not raw.solved:
         return row
@@ -60,7 +66,8 @@ def run(session: Session, planner: str, time_limit: float, n: int, simplify: boo
                raw_duration_s=raw.trajectory.duration_s, duration_s=raw.trajectory.duration_s)
     if post:
         done = finish_plan(dataclasses.replace(raw, trajectory=None), session.world,
-                           session.evaluator(settings), settings.replace(shortcut=True))
+                           session.evaluator(settings),
+                           settings.replace(shortcut=True, **post_settings))
         row.update(cost=done.cost, shortcut_s=done.shortcut["shortcut_time_s"],
                    shortcuts=done.shortcut["shortcuts"], duration_s=done.trajectory.duration_s)
     return row
@@ -70,7 +77,7 @@ def main(argv=None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--queries", type=int, default=5)
     ap.add_argument("--time-limit", type=float, default=15.0)
-    ap.add_argument("--n", type=int, default=1000)
+    ap.add_argument("--n", type=int, default=None, help="roadmap size (default: the library's)")
     ap.add_argument("--out", type=Path, required=True)
     ap.add_argument("--sets", nargs="*", help="only these scene sets (name prefixes)")
     args = ap.parse_args(argv)
@@ -84,11 +91,18 @@ def main(argv=None) -> int:
             if args.sets and not any(name.startswith(s) for s in args.sets):
                 continue
             for q, scene in enumerate(scenes):
-                for planner, simplify, post in (("cbls", False, True), ("rrtconnect", False, True),
-                                                ("rrtconnect", True, False)):
+                for planner, simplify, post, label, extra in (
+                        ("cbls", False, True, None, {}),
+                        ("cbls", False, True, "cbls-unbounded", {"shortcut_search_ratio": 1000.0}),
+                        ("rrtconnect", False, True, None, {}), ("rrtconnect", True, False, None, {})):
                     # a new session per run: roadmaps from the cache, empty motion caches
-                    row = {"set": name, "query": q,
-                           **run(Session(scene), planner, args.time_limit, args.n, simplify, post)}
+                    try:
+                        out = run(Session(scene), planner, args.time_limit, args.n, simplify,
+                                  post, label, **extra)
+                    except RuntimeError as exc:  # a planner's own verification failed: report it
+                        out = {"planner": label or planner + ("+simplify" if simplify else ""),
+                               "status": f"error: {exc}"}
+                    row = {"set": name, "query": q, **out}
                     w.writerow(row)
                     fh.flush()
                     rows.append(row)

@@ -457,6 +457,18 @@ class Evaluator:
             self._pair_cache[key] = ok
         return ok
 
+    def pair_config_valid(self, i: int, qi: np.ndarray, k: int, qk: np.ndarray) -> bool:
+        """Arms i and k at qi and qk do not touch (one configuration, URDF geometry)."""
+        if not self.arms_can_touch(i, k):
+            return True
+        if i > k:
+            i, qi, k, qk = k, qk, i, qi
+        t0 = time.perf_counter()
+        self.counters.config_checks += 1
+        ok = not self._collision_checker(((i, k), False)).collides(np.concatenate([qi, qk]))
+        self.counters.time_s += time.perf_counter() - t0
+        return ok
+
     def pair_report(self, i: int, qi: np.ndarray, k: int, qk: np.ndarray) -> list[tuple[str, str]]:
         if i > k:
             i, qi, k, qk = k, qk, i, qi

@@ -69,6 +69,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .evaluator import Evaluator
+from .interpolation import motion_samples
 from .metric import path_length, same_direction
 from .result import Stats
 
@@ -83,7 +84,7 @@ class ShortcutSettings:
 
     ``patience``: random candidates in a row without progress (a gain of at
     least ``min_progress`` of the current cost) before it stops (default
-    ``2 + 2 * arms``: the greedy pass before it made the big cuts);
+    ``12 + 4 * arms``);
     ``max_attempts``: candidates in all. ``min_gain``: a structured cut
     must shorten the plan by more than this fraction of its cost to be kept
     (each kept cut costs checks and grid points).
@@ -94,6 +95,9 @@ class ShortcutSettings:
     attempt, of which only the one that gains most is checked.
     ``corner_share``: share of the time bound kept for the corner pass
     (:meth:`Shortcutter.pull_corners`), which the cuts may not use.
+    ``screen_factor``: with a certified evaluator, a candidate's new motions
+    are first sampled this many times coarser than the resolution; a
+    colliding sample refuses it before any certificate.
     """
 
     patience: int | None = None
@@ -104,9 +108,10 @@ class ShortcutSettings:
     corner_share: float = 0.3
     tolerance: float = 0.005
     min_progress: float = 0.002
+    screen_factor: float = 8.0
 
     def patience_for(self, num_arms: int) -> int:
-        return int(self.patience) if self.patience is not None else 2 + 2 * num_arms
+        return int(self.patience) if self.patience is not None else 12 + 4 * num_arms
 
 
 @dataclass
@@ -223,14 +228,44 @@ class Shortcutter:
             new = [(i, j) + keys[i][s] + keys[j][s] not in self.known_pair for s in span]
             if any(new):
                 pairs += [(i, j, a, b) for a, b in self._runs(np.hstack([steps[i], steps[j]]), new)]
-        # Certified: every new motion's samples first (cheap; a sampled collision is a
-        # certified one), so a refused candidate costs no certificates.
+        if not (motions or pairs):
+            return True
+        # Certified: a few samples of the new plan first, then every new motion's
+        # samples (cheap; a sampled collision is a certified one), so a refused
+        # candidate costs no certificates.
+        if self.ev.certified and self._collides_somewhere(P, lo, motions, pairs):
+            return False
         screening = getattr(self.ev, "screening", None) if self.ev.certified else None
         if screening is not None:
             with screening():
                 if not self._all_valid(P, lo, motions, pairs):
                     return False
         return self._all_valid(P, lo, motions, pairs)
+
+    def _collides_somewhere(self, P: list[np.ndarray], lo: int, motions: list,
+                            pairs: list) -> bool:
+        """A sample of a new motion collides: configurations ``screen_factor`` times
+        farther apart than the resolution, each arm's motions (self, obstacles),
+        then each arm pair's, middle first.
+
+        A sound refusal under either checker: the samples lie on the motions,
+        and the certified geometry contains the URDF geometry.
+        """
+        spacing = self.settings.screen_factor * self.ev.resolution
+        for i, a, b in motions:
+            for q in motion_samples(P[i][lo + a], P[i][lo + b], spacing):
+                self._check_time()
+                if not self.ev.config_valid(i, q):
+                    return True
+        for i, j, a, b in pairs:
+            di = len(P[i][0])
+            both = motion_samples(np.concatenate([P[i][lo + a], P[j][lo + a]]),
+                                  np.concatenate([P[i][lo + b], P[j][lo + b]]), spacing)
+            for q in both:
+                self._check_time()
+                if not self.ev.pair_config_valid(i, q[:di], j, q[di:]):
+                    return True
+        return False
 
     def _all_valid(self, P: list[np.ndarray], lo: int, motions: list, pairs: list) -> bool:
         # self and obstacles first: cheaper, and most refusals come from there

@@ -99,6 +99,22 @@ def test_arm_pair_check_detects_contact(two_panda_world, panda):
     assert ev.composite_config_valid(np.concatenate([home, home]))
 
 
+def test_pair_config_check_agrees_with_the_report(two_panda_world):
+    ev = Evaluator(two_panda_world)
+    reach = np.array([0.0, 1.2, 0.0, -0.3, 0.0, 1.5, 0.8])
+    home = np.array([1.57, -0.3, 0.0, -2.2, 0.0, 2.0, 0.8])
+    rng = np.random.default_rng(3)
+    configs = [reach, home] + [reach + rng.uniform(-0.4, 0.4, 7) for _ in range(20)]
+    seen = set()
+    for qa in configs:
+        for qb in configs[:6]:
+            touching = bool(ev.pair_report(0, qa, 1, qb))
+            assert ev.pair_config_valid(0, qa, 1, qb) is not touching
+            assert ev.pair_config_valid(1, qb, 0, qa) is not touching  # either order
+            seen.add(touching)
+    assert seen == {True, False}
+
+
 def test_cache_switch(two_panda_world):
     ev = Evaluator(two_panda_world, cache=False)
     q0, q1 = np.zeros(7), np.full(7, 0.1)

@@ -252,3 +252,31 @@ def test_shortcut_budget_is_the_smaller_bound():
     assert shortcut_budget(s.replace(shortcut_search_ratio=1000.0), 0.01) == pytest.approx(2.5)
     with pytest.raises(Exception):
         PlannerSettings(shortcut_search_ratio=0.0)
+
+
+def test_sampled_refusals_are_real_collisions(workcell, panda_roadmap):
+    """The coarse samples that refuse a candidate before any certificate find only real
+    contacts (the independent dense check agrees), and none on a valid plan."""
+    plan, ev = solve("cbls", workcell.problem, panda_roadmap, certified=True)
+    sc = Shortcutter(plan.paths, ev, deadline=time.perf_counter() + 600.0,
+                     rng=np.random.default_rng(0), settings=ShortcutSettings())
+    n = sc.n
+
+    def stepwise(lo, hi):
+        return ([(i, s, s + 1) for i in range(n) for s in range(hi - lo)],
+                [(i, j, s, s + 1) for i, j in sc.pairs for s in range(hi - lo)])
+
+    K = len(sc.paths[0])
+    assert not sc._collides_somewhere(sc.paths, 0, *stepwise(0, K - 1))
+    refused = 0
+    for _, kind, i, a, b in sc.ranked()[:40]:
+        if refused == 3:
+            break
+        cand = (sc.composite_candidate(float(a), float(b)) if kind == 0 else
+                sc.arms_candidate([i], float(a), float(b), progress=False))
+        P, lo, hi, _ = cand
+        if sc._collides_somewhere(P, lo, *stepwise(lo, hi)):
+            refused += 1
+            window = [p[lo:hi + 1] for p in P]
+            assert dense_contacts(workcell.world, window, ev.resolution, factor=4)
+    assert refused > 0  # the big straight cuts of a work cell hit something
