@@ -600,16 +600,20 @@ def shortcut(paths: Sequence[np.ndarray], evaluator: Evaluator, *, deadline: flo
     ``paths[i]`` is arm i's (K, dof_i) waypoint array, all of one K, valid
     under ``evaluator`` (as every planner's answer is). ``deadline`` is a
     ``time.perf_counter()`` instant, ``time_budget`` seconds from now (the
-    earlier wins; neither: no time bound). Returns the shortened waypoints,
-    never longer, with the same first and last waypoints.
+    earlier wins; neither: no time bound), counted after the evaluator's
+    arm-pair checkers are built. Returns the shortened waypoints, never
+    longer, with the same first and last waypoints.
     """
     settings = settings or ShortcutSettings()
-    t_start = time.perf_counter()
     paths = [np.atleast_2d(np.asarray(p, dtype=float)) for p in paths]
     if len(paths) != evaluator.world.num_arms:
         raise ValueError(f"{len(paths)} paths for {evaluator.world.num_arms} arms")
     if len({len(p) for p in paths}) != 1 or len(paths[0]) == 0:
         raise ValueError("every path needs the same, non-zero number of waypoints")
+    # Set-up is not shortcutting (as planners prepare before their clock starts): the
+    # arm-pair checkers a composite planner never built are built now.
+    evaluator.prepare(pairs=True)
+    t_start = time.perf_counter()
     end = math.inf if deadline is None else float(deadline)
     if time_budget is not None:
         end = min(end, t_start + float(time_budget))
