@@ -39,11 +39,11 @@ candidate is checked only if it would gain at least ``min_progress``. That
 phase stops when ``patience`` candidates in a row brought nothing, when the
 plan is within ``tolerance`` of its lower bound (every arm straight), after
 ``max_attempts`` candidates, or at its share of the time bound. With a
-certified evaluator that can screen (sampled checks first, certificates
-later), every motion of a candidate is first screened by its samples, and
-only a candidate whose samples are all free is certified: most candidates
-are refused, and a sampled collision is a certified collision, so refusals
-cost no certificates. Then steps in which no arm moves are dropped, a
+certified evaluator a candidate is refused at the cheapest tier that can:
+coarse samples of its new motions first, then every new motion's samples
+(:meth:`lazymapf.evaluator.Evaluator.screening`), and only a candidate whose samples are all
+free is certified. Most candidates are refused, and a sampled collision is
+a certified collision, so refusals cost no certificates. Then steps in which no arm moves are dropped, a
 corner pass straightens the composite path across single corners where it
 can (the timed trajectory stops at every corner), and runs of steps along one straight composite line are
 re-spaced evenly, no longer than the input's longest step.
@@ -235,9 +235,8 @@ class Shortcutter:
         # candidate costs no certificates.
         if self.ev.certified and self._collides_somewhere(P, lo, motions, pairs):
             return False
-        screening = getattr(self.ev, "screening", None) if self.ev.certified else None
-        if screening is not None:
-            with screening():
+        if self.ev.certified:
+            with self.ev.screening():
                 if not self._all_valid(P, lo, motions, pairs):
                     return False
         return self._all_valid(P, lo, motions, pairs)
