@@ -34,6 +34,11 @@ steps instead:
    benchmarks/README.md, issue 15): those are answered exactly as without
    the fallback, the rest get RRT-Connect's help after a bounded effort
    instead of spending the time limit.
+   A search that stops short is followed by a test for a **wall**
+   (:mod:`lazymapf.walls`): a joint value between the start's and the goal's
+   at which a link always meets an obstacle, whatever the other joints do
+   (a UR5's upper arm in the floor). Every path crosses that value, so a wall
+   found is a proof: ``no_solution``, with the joint and the link named.
 4. **Fallback.** The arm's query graph grows and the search runs again on
    it with the time left. ``rrtconnect`` (the default): OMPL RRT-Connect in
    the arm's joint space, on the same evaluator (states: ``config_valid``,
@@ -312,6 +317,15 @@ class _Root:
             self.why = (f"{who}: its roadmap does not connect start and goal (search exhausted)"
                         if proved else f"{who}: no roadmap path found within "
                                        f"{completion.suspect_after} expanded vertices")
+        # 3b: a joint value every path crosses where a link always meets an obstacle (a
+        # UR5's upper arm in the floor): a proof, before time goes to the fallback.
+        from .walls import find_wall  # the collision stack, only once the roadmap failed
+
+        start, goal = graph.config(graph.start), graph.config(graph.goal)
+        wall = find_wall(self.evaluator.world, self.arm, start, goal, self.deadline)
+        if wall is not None:
+            return done(SearchResult(Status.NO_SOLUTION),
+                        f"{who} has no path: {wall.text(start[wall.joint], goal[wall.joint])}")
         if not fallback:
             return done(SearchResult(Status.NO_SOLUTION), self.why + "; fallback is off")
 

@@ -1,0 +1,135 @@
+"""Proofs that an arm has no path: a joint value every path crosses, where a link always collides.
+
+Joint space is a box and a path in it is continuous, so when an arm's start
+and goal have joint ``j`` on either side of a value ``t``, every path passes
+``q_j = t``. If a link whose pose depends only on joint ``j`` and at most one
+other joint ``k`` meets a static obstacle for *every* value of ``q_k`` at
+``q_j = t``, no collision-free path exists. A UR5 standing on the floor is the
+common case: its joints span +-2 pi, and at two values of the shoulder lift
+the upper arm points into the floor, whatever the base joint does.
+
+The certificate, per interval of ``q_k`` (centre ``c``, half-width ``h``): a
+vertex of the link's URDF collision mesh lies inside an obstacle (box or
+sphere) at depth ``p`` at ``(t, c)``, and within the interval no point of the
+link moves farther than ``W[k] * h`` (the displacement bound of
+:mod:`lazymapf.certified`), so for ``p > W[k] * h`` that vertex stays inside
+the obstacle: the mesh meets it throughout. Intervals that fail are halved,
+down to a floor, then the value ``t`` is given up. The test errs only
+towards "no wall": every wall it reports is a proof.
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+
+import coal
+import numpy as np
+import pinocchio as pin
+
+from .certified import _chains, displacement_weights
+
+STEP = 0.05  # rad between the joint values tried
+MIN_HALF_WIDTH = 0.02  # rad: the narrowest interval of q_k certified
+MARGIN = 1e-4  # m: a vertex this deep, or less, does not count
+
+
+@dataclass(frozen=True)
+class Wall:
+    """Joint ``joint`` (0-based) of arm ``arm`` at ``value``: ``link`` meets ``obstacle`` there."""
+
+    arm: int
+    joint: int
+    value: float
+    link: str
+    obstacle: str
+
+    def text(self, start: float, goal: float) -> str:
+        return (f"every configuration with joint {self.joint + 1} at {self.value:.2f} rad has "
+                f"{self.link} inside {self.obstacle}, and a path from the start "
+                f"({start:.2f}) to the goal ({goal:.2f}) must pass that value")
+
+
+def _depth(obstacles, points: np.ndarray) -> tuple[float, int]:
+    """Deepest point's depth inside any obstacle, and that obstacle's index (-1: none)."""
+    best, which = -np.inf, -1
+    for n, (kind, R, p, size) in enumerate(obstacles):
+        local = (points - p) @ R
+        d = float((size - np.abs(local)).min(axis=1).max()) if kind == "box" else \
+            float((size - np.linalg.norm(local, axis=1)).max())
+        if d > best:
+            best, which = d, n
+    return best, which
+
+
+def find_wall(world, arm: int, start: np.ndarray, goal: np.ndarray,
+              deadline: float = float("inf")) -> Wall | None:
+    """A wall between ``start`` and ``goal`` of arm ``arm`` among the static obstacles, if
+    one is found before ``deadline`` (see the module doc); None says nothing."""
+    obstacles, names = [], []
+    for ob in world.obstacle_objects():
+        shape, M = ob.geometry, ob.placement
+        if isinstance(shape, coal.Box):
+            obstacles.append(("box", M.rotation, M.translation, np.asarray(shape.halfSide, float)))
+        elif isinstance(shape, coal.Sphere):
+            obstacles.append(("sphere", M.rotation, M.translation, float(shape.radius)))
+        else:
+            continue
+        names.append(ob.name)
+    if not obstacles:
+        return None
+    model, geom, _ = world.checked_model((arm,), False)
+    data, gdata = model.createData(), geom.createData()
+    W = displacement_weights(model, geom)
+    chains, idx = _chains(model), list(model.idx_qs)
+    lo, hi = np.asarray(model.lowerPositionLimit, float), np.asarray(model.upperPositionLimit, float)
+    start, goal = np.asarray(start, float), np.asarray(goal, float)
+    for g, obj in enumerate(geom.geometryObjects):
+        shape = obj.geometry
+        if obj.parentJoint == 0 or shape.getObjectType() != coal.OBJECT_TYPE.OT_BVH:
+            continue
+        upstream = [idx[j] for j in chains[obj.parentJoint]]
+        if len(upstream) > 2:
+            continue
+        verts = np.asarray(shape.vertices(), float)
+
+        def inside(q: np.ndarray) -> tuple[float, int]:
+            pin.forwardKinematics(model, data, q)
+            pin.updateGeometryPlacements(model, data, geom, gdata)
+            M = gdata.oMg[g]
+            return _depth(obstacles, verts @ M.rotation.T + M.translation)
+
+        for j in upstream:
+            a, b = sorted((start[j], goal[j]))
+            others = [k for k in upstream if k != j]
+            for t in np.arange(a + STEP, b - STEP / 2, STEP):
+                if time.perf_counter() >= deadline:
+                    return None
+                q = start.copy()
+                q[j] = t
+                hit = _wall_at(q, others, lo, hi, W[g], inside)
+                if hit is not None:
+                    return Wall(arm, j, float(t), obj.name.split("/")[-1], names[hit])
+    return None
+
+
+def _wall_at(q: np.ndarray, others: list[int], lo, hi, weights, inside) -> int | None:
+    """The obstacle the link is always inside at ``q`` whatever the joints ``others`` (at
+    most one) do, or None."""
+    if not others:
+        depth, which = inside(q)
+        return which if depth > MARGIN else None
+    k = others[0]
+    first = None
+    stack = [(0.5 * (lo[k] + hi[k]), 0.5 * (hi[k] - lo[k]))]
+    while stack:
+        c, h = stack.pop()
+        q[k] = c
+        depth, which = inside(q)
+        if depth > weights[k] * h + MARGIN:
+            first = which if first is None else first
+            continue
+        if depth <= MARGIN or h / 2 < MIN_HALF_WIDTH:
+            return None  # not inside here, or too close to the surface to certify
+        stack += [(c - h / 2, h / 2), (c + h / 2, h / 2)]
+    return first
