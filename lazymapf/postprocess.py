@@ -7,7 +7,7 @@ facade, in this order:
    on by default; off returns the planner's raw path, as the paper reports
    it) under the evaluator that planned, within :func:`shortcut_budget`
    after the planning time: no more than the planning time took
-   (``shortcut_search_ratio``, default 1; at least :data:`SHORTCUT_FLOOR_S`)
+   (``shortcut_search_ratio``, default 1; at least :data:`SHORTCUT_FLOOR_S`, 0.5 s)
    and no more than ``shortcut_share`` of the time limit (default 0.25:
    3.75 s of the default 15 s), stopping sooner when it stops improving.
    The biggest cuts come first, so a short bound costs little length; but
@@ -36,8 +36,11 @@ from .world import World
 
 __all__ = ["SHORTCUT_FLOOR_S", "finish_plan", "shortcut_budget"]
 
-SHORTCUT_FLOOR_S = 0.05
-"""Seconds shortcutting may always take, however fast the planner was (a few cuts' checks)."""
+SHORTCUT_FLOOR_S = 0.5
+"""Seconds shortcutting may always take, however fast the planner was. A plan found in
+60 ms still deserves the cuts that halve the time a cell takes to execute it: on the
+bundled three-Panda scene 0.33 s of shortcutting gives a 2.0 s trajectory where a 0.06 s
+bound gave 4.5 s."""
 
 
 def shortcut_budget(settings: PlannerSettings, planning_s: float) -> float:

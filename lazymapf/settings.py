@@ -173,7 +173,7 @@ class PlannerSettings:
                                     "share of time_limit that shortcutting may take, in (0, 1]")
     shortcut_search_ratio: float = setting(
         1.0, within(0, 1000, open_lo=True),
-        "shortcutting may take at most this many times the planning time (at least 0.05 s)")
+        "shortcutting may take at most this many times the planning time (at least 0.5 s)")
     velocity_scale: float = setting(1.0, fraction, "factor in (0, 1] on the joint velocity limits")
     acceleration_scale: float = setting(1.0, fraction,
                                         "factor in (0, 1] on the joint acceleration limits")
