@@ -1,0 +1,108 @@
+"""Held-out check: new-seeded scenes of the shipped kinds, planned with lazymapf.plan's
+defaults, every answer re-checked by lazymapf.validate at 4x the resolution on its path
+and on its trajectory samples.
+
+    .venv/bin/python benchmarks/heldout.py gen DIR           # 60 scenes, seeds 9101-9130
+    .venv/bin/python benchmarks/heldout.py run DIR OUT.jsonl [--filter TEXT]
+    .venv/bin/python benchmarks/heldout.py one SCENE.toml    # one JSON row
+
+``run`` plans each scene in its own process (a crash or hang is a row too),
+resumes from OUT.jsonl, and prints one line per scene.
+"""
+import glob
+import json
+import os
+import subprocess
+import sys
+import time
+from pathlib import Path
+import numpy as np
+
+def gen(out):
+    from lazymapf.scenegen import (generate, sample_queries, sample_queries_sequential, workcell_bases,
+        workcell_obstacles, shelf_obstacles, rows_bases, _arm_yaw, write_scenes)
+    out = Path(out)
+    S = 9100
+    for robot in ("panda", "ur5", "xarm7", "iiwa14"):
+        for boxes in (8, 12):
+            S += 1
+            write_scenes(generate("tabletop", robot, 2, S, boxes=boxes), out / f"tabletop-{robot}-b{boxes}", "q")
+    for arms in (2, 3, 4, 5):
+        S += 1
+        write_scenes(generate("workcell", "panda", 2, S, arms=arms, boxes=4), out / f"workcell-{arms}xpanda", "q")
+    S += 1
+    write_scenes(generate("shelf", "panda", 2, S, arms=4), out / "shelf-4xpanda", "q")
+    mixed = ("panda", "ur5", "xarm7")
+    for arms in (3, 5):
+        S += 1
+        rng = np.random.default_rng(S)
+        robots = [mixed[i % 3] for i in range(arms)]
+        bases = workcell_bases(arms, spacing=0.7)
+        obs = workcell_obstacles(rng, bases, 4)
+        write_scenes(sample_queries_sequential(robots, bases, obs, rng, 2, yaws=[_arm_yaw(b) for b in bases]),
+                     out / f"workcell-{arms}xmixed", "q")
+    for layout in ("ring", "rows"):
+        for mix in ("panda", "mixed"):
+            for arms in (6, 8, 10):
+                S += 1
+                rng = np.random.default_rng(S)
+                robots = ["panda"] * arms if mix == "panda" else [mixed[i % 3] for i in range(arms)]
+                if layout == "ring":
+                    bases = workcell_bases(arms, spacing=0.75, layout="ring"); yaws = [_arm_yaw(b) for b in bases]
+                else:
+                    bases, yaws = rows_bases(arms, spacing=0.75, gap=1.2)
+                obs = workcell_obstacles(rng, bases, 4)
+                write_scenes(sample_queries_sequential(robots, bases, obs, rng, 2, yaws=yaws),
+                             out / f"{layout}-{arms}x{mix}", "q")
+    for robot in ("panda", "ur5", "xarm7"):
+        S += 1
+        rng = np.random.default_rng(S)
+        bases = workcell_bases(1, spacing=0.7, layout="line")
+        obs = shelf_obstacles(bases, depth=0.35, levels=(0.25, 0.6, 0.95)) + workcell_obstacles(rng, bases, 12)[1:]
+        write_scenes(sample_queries([robot], bases, obs, rng, 2, yaws=[np.pi / 2]), out / f"hard-1x{robot}", "q")
+
+def run_one(path):
+    import lazymapf
+    from lazymapf.scene import load_scene
+    from lazymapf.validate import dense_contacts
+    scene = load_scene(path)
+    t0 = time.perf_counter()
+    plan = lazymapf.plan(path)
+    wall = time.perf_counter() - t0
+    d = plan.to_json(scene.robot_names)
+    row = {"scene": str(path), "status": d["status"], "time_s": d.get("time_s"), "wall_s": round(wall, 2),
+           "cost": d.get("cost"), "raw_cost": d["stats"].get("raw_cost"), "method": d.get("method"),
+           "shortcut_time_s": d["stats"].get("shortcut_time_s"), "reason": d.get("reason"),
+           "ct_nodes": d["stats"].get("ct_nodes"), "edges": d["stats"].get("edge_evaluations")}
+    if plan.solved:
+        res = d["stats"]["resolution"]
+        paths = [np.asarray(a["path"]) for a in d["arms"]]
+        row["contacts"] = len(dense_contacts(scene.world, paths, res, factor=4))
+        tr = d.get("trajectory")
+        if tr:
+            tpaths = [np.asarray(a["positions"]) for a in tr["arms"]]
+            row["traj_contacts"] = len(dense_contacts(scene.world, tpaths, res, factor=4))
+    return row
+
+if __name__ == "__main__":
+    if sys.argv[1] == "gen":
+        gen(sys.argv[2])
+    elif sys.argv[1] == "one":
+        print(json.dumps(run_one(sys.argv[2])))
+    else:
+        out, res = sys.argv[2], sys.argv[3]
+        filt = sys.argv[5] if len(sys.argv) > 5 else ""
+        done = set()
+        if os.path.exists(res):
+            done = {json.loads(l)["scene"] for l in open(res)}
+        for p in sorted(glob.glob(f"{out}/*/*.toml")):
+            if filt not in p or p in done:
+                continue
+            try:
+                r = subprocess.run([sys.executable, __file__, "one", p], capture_output=True, text=True, timeout=900)
+                row = json.loads(r.stdout.strip().splitlines()[-1]) if r.returncode == 0 else {"scene": p, "status": "error", "err": r.stderr[-500:]}
+            except subprocess.TimeoutExpired:
+                row = {"scene": p, "status": "hang"}
+            with open(res, "a") as f:
+                f.write(json.dumps(row) + "\n")
+            print(row["scene"].split("/")[-2:], row["status"], row.get("time_s"), row.get("contacts"), row.get("traj_contacts"), flush=True)
