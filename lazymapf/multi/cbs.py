@@ -40,9 +40,8 @@ Many arms (settings of :class:`~lazymapf.settings.CBSSettings`):
     the parent its paths instead of branching (ICBS bypass, Boyarski et al.
     2015). Both keep the optimum at eps = 1; bypass checks every step of every
     pair, which costs more pair checks than it saves on the shipped cells.
-``prioritized`` (default on), ``prioritized_ct_nodes`` (50), ``prioritized_after`` (0.2),
-``prioritized_from_arms`` (6), ``prioritized_searches`` (20)
-    Once the tree has expanded ``prioritized_ct_nodes`` nodes (with
+``prioritized``, ``prioritized_ct_nodes``, ``prioritized_after``, ``prioritized_from_arms``, ``prioritized_searches``
+    Defaults: on, 50, 0.2, 6 and 20. Once the tree has expanded ``prioritized_ct_nodes`` nodes (with
     ``prioritized_from_arms`` arms or more, 0 = off: once the root has a conflict) or
     used ``prioritized_after`` of the time limit without an answer, prioritized
     planning (:mod:`.prioritized`, each arm searched at most
