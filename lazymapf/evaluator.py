@@ -174,16 +174,7 @@ class CertifiedMotions:
         visited += n
         if not ok:
             return False, visited
-        if self.swept.splits:  # close pairs of one arm, each with its own margin
-            ok, n = self.swept.motion_free(q0, q1, split=True)
-            visited += n
-            if ok:
-                return True, visited
-        ok, n = self.swept.motion_free(q0, q1, self.fine_inflation, split=True)
-        visited += n
-        if ok:
-            return True, visited
-        ok, n = self.exact.motion_free(q0, q1)
+        ok, n = self._past_samples(q0, q1)
         return ok, visited + n
 
     def certify(self, q0: np.ndarray, q1: np.ndarray) -> tuple[bool, int]:
@@ -191,7 +182,18 @@ class CertifiedMotions:
         ok, visited = self.swept.motion_free(q0, q1)
         if ok:
             return True, visited
-        ok, n = self.swept.motion_free(q0, q1, self.fine_inflation)
+        ok, n = self._past_samples(q0, q1)
+        return ok, visited + n
+
+    def _past_samples(self, q0: np.ndarray, q1: np.ndarray) -> tuple[bool, int]:
+        """Steps 3-4, for a motion the first try left and whose samples are free."""
+        visited = 0
+        if self.swept.splits:  # close pairs of one arm, each with its own margin
+            ok, n = self.swept.motion_free(q0, q1, split=True)
+            visited += n
+            if ok:
+                return True, visited
+        ok, n = self.swept.motion_free(q0, q1, self.fine_inflation, split=True)
         visited += n
         if ok:
             return True, visited
