@@ -158,7 +158,7 @@ def extent(obj: pin.GeometryObject) -> float:
     return float(np.linalg.norm(obj.placement.act(c)) + r)
 
 
-def _chains(model: pin.Model) -> list[list[int]]:
+def joint_chains(model: pin.Model) -> list[list[int]]:
     """For every joint j: j and its ancestors, universe excluded, root first."""
     parents = list(model.parents)
     chains: list[list[int]] = [[] for _ in range(model.njoints)]
@@ -196,7 +196,7 @@ def displacement_weights(model: pin.Model, geom: pin.GeometryModel) -> np.ndarra
         offset[i] = np.linalg.norm(placements[i].translation)
         if kinds[i] == "P":
             offset[i] += max(abs(lo[idx[i]]), abs(hi[idx[i]]))
-    chains = _chains(model)
+    chains = joint_chains(model)
     W = np.zeros((geom.ngeoms, model.nq))
     for g, obj in enumerate(geom.geometryObjects):
         chain = chains[obj.parentJoint]
@@ -215,7 +215,7 @@ def pair_weights(model: pin.Model, geom: pin.GeometryModel, ids: list[tuple[int,
     Wg = displacement_weights(model, geom) if weights is None else weights
     if not ids:
         return np.zeros((0, model.nq))
-    chains, idx = _chains(model), list(model.idx_qs)
+    chains, idx = joint_chains(model), list(model.idx_qs)
     upstream = np.zeros((geom.ngeoms, model.nq), dtype=bool)
     for g, obj in enumerate(geom.geometryObjects):
         upstream[g, [idx[j] for j in chains[obj.parentJoint]]] = True

@@ -27,7 +27,7 @@ import coal
 import numpy as np
 import pinocchio as pin
 
-from .certified import _chains, displacement_weights
+from .certified import displacement_weights, joint_chains
 
 STEP = 0.05  # rad between the joint values tried
 MIN_HALF_WIDTH = 0.02  # rad: the narrowest interval of q_k certified
@@ -81,7 +81,7 @@ def find_wall(world, arm: int, start: np.ndarray, goal: np.ndarray,
     model, geom, _ = world.checked_model((arm,), False)
     data, gdata = model.createData(), geom.createData()
     W = displacement_weights(model, geom)
-    chains, idx = _chains(model), list(model.idx_qs)
+    chains, idx = joint_chains(model), list(model.idx_qs)
     lo, hi = np.asarray(model.lowerPositionLimit, float), np.asarray(model.upperPositionLimit, float)
     start, goal = np.asarray(start, float), np.asarray(goal, float)
     for g, obj in enumerate(geom.geometryObjects):
