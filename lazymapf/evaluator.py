@@ -38,7 +38,7 @@ from typing import TYPE_CHECKING, Protocol
 import numpy as np
 import pinocchio as pin
 
-from .interpolation import motion_samples
+from .interpolation import many_motion_samples, motion_samples
 from .result import Stats
 from .world import World
 
@@ -96,6 +96,14 @@ class CollisionChecker:
             return True, int(idx[0]) + 1
         return False, len(samples)
 
+    def collisions(self, samples: np.ndarray) -> np.ndarray:
+        """Whether each configuration (row) collides, all checked in one batched call."""
+        if self._pool is None:
+            return np.zeros(len(samples), dtype=bool)
+        return np.asarray(pin.computeCollisionsInParallel(self.threads, self._pool,
+                                                          np.asfortranarray(samples.T), True, False),
+                          dtype=bool)
+
     def colliding_pairs(self, q: np.ndarray) -> list[tuple[str, str]]:
         """Every colliding pair at q, by geometry name (for error messages and tests)."""
         if not self.num_pairs:
@@ -132,6 +140,19 @@ class SampledChecker:
         samples = motion_samples(np.asarray(q0, dtype=float), np.asarray(q1, dtype=float), self.resolution)
         hit, checked = self.collision.first_collision(samples)
         return not hit, checked
+
+    def motions_free(self, q0: np.ndarray, q1: np.ndarray) -> tuple[np.ndarray, int]:
+        """(free mask, configurations checked) of the motions ``q0[k] -> q1[k]``.
+
+        The same samples as :meth:`motion_free` of each, all in one batched
+        call without early stop: for many motions that are mostly free (a
+        roadmap's edges) the per-call overhead, not the checks, is what this saves.
+        """
+        samples, starts = many_motion_samples(q0, q1, self.resolution)
+        if not len(samples):
+            return np.ones(0, dtype=bool), 0
+        hit = self.collision.collisions(samples)
+        return ~np.logical_or.reduceat(hit, starts[:-1]), len(samples)
 
 
 class CertifiedMotions:
@@ -388,6 +409,24 @@ class Evaluator:
         if self.cache_enabled or screened is not None:
             self._motion_cache[key] = ok
         return ok
+
+    def motions_valid(self, i: int, q0: np.ndarray, q1: np.ndarray) -> np.ndarray:
+        """:meth:`motion_valid` of the motions ``q0[k] -> q1[k]`` of arm i (rows), uncached.
+
+        A sampled evaluator checks them all in one batched call (a roadmap's
+        edges at build time); a certified one certifies them one by one.
+        """
+        q0, q1 = np.asarray(q0, dtype=float), np.asarray(q1, dtype=float)
+        checker = self._arm[i]
+        if checker.certified:
+            return np.fromiter((self.motion_valid(i, a, b) for a, b in zip(q0, q1)),
+                               dtype=bool, count=len(q0))
+        t0 = time.perf_counter()
+        free, checked = checker.motions_free(q0, q1)
+        self.counters.edge_evaluations += len(q0)
+        self.counters.config_checks += checked
+        self.counters.time_s += time.perf_counter() - t0
+        return free
 
     def evaluated_motions(self, i: int | None = None) -> set[tuple[bytes, bytes]]:
         """The configuration pairs whose motions were really evaluated (cache keys,

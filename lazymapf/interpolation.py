@@ -48,3 +48,21 @@ def motion_samples(q0: np.ndarray, q1: np.ndarray, resolution: float) -> np.ndar
     n = num_segments(float(np.abs(dq).max(initial=0.0)), resolution)
     t = bisection_order(n) / n
     return q0 + t[:, None] * dq
+
+
+def many_motion_samples(q0: np.ndarray, q1: np.ndarray, resolution: float) -> tuple[np.ndarray, np.ndarray]:
+    """The samples of every motion ``q0[k] -> q1[k]`` (rows), stacked.
+
+    Each motion gets the grid :func:`motion_samples` gives it (the same
+    configurations, in order along the motion rather than by bisection).
+    Returns (samples, starts): motion k's samples are rows
+    ``starts[k]:starts[k+1]``.
+    """
+    q0 = np.asarray(q0, dtype=float).reshape(len(q0), -1)
+    dq = np.asarray(q1, dtype=float).reshape(q0.shape) - q0
+    step = np.abs(dq).max(axis=1, initial=0.0)
+    n = np.maximum(1, np.ceil(step / resolution - 1e-12)).astype(np.int64)
+    starts = np.concatenate(([0], np.cumsum(n + 1)))
+    owner = np.repeat(np.arange(len(q0)), n + 1)
+    t = (np.arange(starts[-1]) - starts[owner]) / n[owner]
+    return q0[owner] + t[:, None] * dq[owner], starts

@@ -76,6 +76,29 @@ def test_resolution_bounds_sample_spacing():
     assert np.abs(np.diff(s, axis=0)).max() <= 0.05 + 1e-12
 
 
+def test_many_motions_batched_agree_with_one_by_one():
+    """The batched check of many motions (roadmap building) answers each as motion_valid does."""
+    from lazymapf.interpolation import many_motion_samples, motion_samples
+
+    robot = load_robot("panda")
+    rng = np.random.default_rng(3)
+    world = World([(robot, se3([0.0, 0.0, 0.0]))], random_boxes(rng, 8))
+    ev = Evaluator(world, cache=False)
+    q0, q1 = robot.sample_uniform(rng, 150), robot.sample_uniform(rng, 150)
+    q1 = q0 + 0.4 * (q1 - q0)  # roadmap-like lengths: some motions free, some not
+    one = np.array([ev.motion_valid(0, a, b) for a, b in zip(q0, q1)])
+    assert 0.1 < one.mean() < 0.9
+    assert (ev.motions_valid(0, q0, q1) == one).all()
+    samples, starts = many_motion_samples(q0[:3], q1[:3], 0.05)
+    for k in range(3):  # the same configurations as the one-by-one grid, in order
+        mine = samples[starts[k]:starts[k + 1]]
+        assert np.allclose(np.sort(mine, axis=0), np.sort(motion_samples(q0[k], q1[k], 0.05), axis=0))
+        assert np.allclose(mine[0], q0[k]) and np.allclose(mine[-1], q1[k])
+    certified = Evaluator(world, cache=False, certified=True)
+    assert (certified.motions_valid(0, q0[:20], q1[:20])
+            == [certified.motion_valid(0, a, b) for a, b in zip(q0[:20], q1[:20])]).all()
+
+
 def test_base_placement_moves_geometry(panda):
     base = se3([0.4, -0.3, 0.1], [0.1, -0.2, 1.0])
     world = World([(panda, se3([0, 0, 0])), (panda, base)])

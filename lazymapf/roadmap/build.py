@@ -72,9 +72,7 @@ def check_motions(spec: RobotSpec, resolution: float, q0: np.ndarray, q1: np.nda
     Module-level and fed only a spec and arrays, so any Executor (process
     pool, dask) can ship it.
     """
-    ev = _worker_evaluator(spec, float(resolution))
-    return np.fromiter((ev.motion_valid(0, a, b) for a, b in zip(q0, q1)), dtype=bool,
-                       count=len(q0))
+    return _worker_evaluator(spec, float(resolution)).motions_valid(0, q0, q1)
 
 
 def check_edges(robot: Robot, vertices: np.ndarray, edges: np.ndarray, resolution: float,
