@@ -29,9 +29,10 @@ only, ``Stats.pair_filtered`` the answers the filter gave.
 from __future__ import annotations
 
 import time
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
 from contextlib import contextmanager
 from dataclasses import replace
+from functools import cached_property, partial
 from itertools import combinations
 from typing import TYPE_CHECKING, Protocol
 
@@ -43,6 +44,7 @@ from .result import Stats
 from .world import World
 
 if TYPE_CHECKING:
+    from .certified import SweptSampleCertifier
     from .pairfilter import PairFilter
 
 DEFAULT_RESOLUTION = 0.05
@@ -174,15 +176,30 @@ class CertifiedMotions:
     Every "free" comes from a sound certificate, and every "not free" from a
     real collision or from step 4, so this accepts at least what step 4 alone
     does.
+
+    The certificates of steps 1, 3 and 4 are built on first use (``swept`` and
+    ``exact`` are factories): a search that screens (sampled answers first)
+    certifies only its answer, and the arm pairs whose motions never come
+    close are never certified, so their checkers are never built (a ring of
+    ten arms has 30 pairs that can touch, ~25 ms of set-up each).
     """
 
     certified = True
 
-    def __init__(self, swept, sampled: SampledChecker, exact: MotionChecker, fine_inflation: float):
-        self.swept = swept
+    def __init__(self, swept: Callable[[], SweptSampleCertifier], sampled: SampledChecker,
+                 exact: Callable[[], MotionChecker], fine_inflation: float):
+        self._make_swept = swept
         self.sampled = sampled
-        self.exact = exact
+        self._make_exact = exact
         self.fine_inflation = float(fine_inflation)
+
+    @cached_property
+    def swept(self) -> SweptSampleCertifier:
+        return self._make_swept()
+
+    @cached_property
+    def exact(self) -> MotionChecker:
+        return self._make_exact()
 
     def config_free(self, q: np.ndarray) -> bool:
         return self.exact.config_free(q)
@@ -293,7 +310,10 @@ class Evaluator:
 
         Planners call this before starting their clock, so that their time
         counts checks, not set-up (a few ms per arm pair, ~40 ms for five arms'
-        composite); anything not prepared is built on first use.
+        composite); anything not prepared is built on first use. The
+        certificates of arm pairs stay on first use (see
+        :class:`CertifiedMotions`: most pairs are never certified); composite
+        motions are always certified, so theirs are built here.
         """
         if pairs:
             self._pair_filter()
@@ -302,7 +322,9 @@ class Evaluator:
                     self._motion_checker(((i, k), False))
         if composite:
             self._collision_checker(self._composite_scope)
-            self._motion_checker(self._composite_scope)
+            checker = self._motion_checker(self._composite_scope)
+            if isinstance(checker, CertifiedMotions):
+                checker.swept, checker.exact  # noqa: B018 (cached properties: built now)
 
     @contextmanager
     def screening(self) -> Iterator[None]:
@@ -346,8 +368,8 @@ class Evaluator:
         from .certified import FINE_INFLATION, certified_checker, swept_certifier
 
         sampled = SampledChecker(self._collision_checker(scope), self.resolution)
-        return CertifiedMotions(swept_certifier(self.world, *scope, self.resolution), sampled,
-                                certified_checker(self.world, *scope), FINE_INFLATION)
+        return CertifiedMotions(partial(swept_certifier, self.world, *scope, self.resolution), sampled,
+                                partial(certified_checker, self.world, *scope), FINE_INFLATION)
 
     def _timed_motion(self, checker: MotionChecker, q0: np.ndarray, q1: np.ndarray,
                       how: str = "motion_free") -> bool:
