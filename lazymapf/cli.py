@@ -9,6 +9,7 @@ import argparse
 import dataclasses
 import json
 import logging
+import re
 import sys
 from pathlib import Path
 
@@ -108,9 +109,45 @@ def write_outputs(args: argparse.Namespace, payload: dict, render,
     return wrote, None
 
 
+def json_text(payload: dict) -> str:
+    """``payload`` as indented JSON with every list of numbers on one line.
+
+    A plan's configurations and trajectory samples stay one row per line, and
+    the few containers around them go through :func:`json.dumps`'s pure-Python
+    indenting encoder: for a ten-arm plan's trajectory (~50 000 numbers) that
+    takes ~30 ms instead of ~0.3 s with every number on its own line.
+    """
+    rows: list[str] = []
+
+    def pack(value):
+        if isinstance(value, dict):
+            return {k: pack(v) for k, v in value.items()}
+        if isinstance(value, (list, tuple)):
+            if value and all(isinstance(v, (int, float)) and not isinstance(v, bool) for v in value):
+                # float.__repr__ is what json writes for a finite float (this skips
+                # json.dumps's per-call set-up); "nan"/"inf" need json's spelling.
+                row = (", ".join(map(float.__repr__, value))
+                       if all(type(v) is float for v in value) else "n")
+                rows.append(f"[{row}]" if "n" not in row else json.dumps(value))
+                return _ROW.format(len(rows) - 1)
+            return [pack(v) for v in value]
+        return value
+
+    text = json.dumps(pack(payload), indent=2)
+    if len(_ROW_REF.findall(text)) != len(rows):  # a string of the payload looks like a placeholder
+        return json.dumps(payload, indent=2)
+    return _ROW_REF.sub(lambda m: rows[int(m.group(1))], text)
+
+
+# Placeholders for the one-line rows (C1 control characters: no name, status or
+# reason of a plan contains them).
+_ROW = "\u0091row{}\u0092"
+_ROW_REF = re.compile(r'"\\u0091row(\d+)\\u0092"')
+
+
 def write_json_atomic(path: str | Path, payload: dict) -> None:
     """Write JSON through a temp file and a rename, so readers never see half a file."""
-    write_text_atomic(path, json.dumps(payload, indent=2) + "\n")
+    write_text_atomic(path, json_text(payload) + "\n")
 
 
 # The settings ``lazymapf simulate`` takes (it replans with cbls or cbs).

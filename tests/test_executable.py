@@ -59,6 +59,11 @@ def test_solved_json_has_trajectory_and_raw_cost(scene_file, tmp_path):
     code, payload = _plan_json(scene_file, tmp_path, "--csv", str(tmp_path / "traj.csv"))
     assert code == 0 and payload["status"] == "solved"
     paths = [np.array(a["path"]) for a in payload["arms"]]
+    # one line per configuration and per trajectory sample: a readable file
+    lines = (tmp_path / "out.json").read_text().splitlines()
+    first = json.dumps(payload["arms"][0]["path"][0])
+    assert any(line.strip().rstrip(",") == first for line in lines)
+    assert len(lines) < 4 * len(payload["trajectory"]["times"]) + 200
     stats = payload["stats"]
     assert payload["cost"] == pytest.approx(sum(path_length(p) for p in paths))
     assert payload["cost"] <= stats["raw_cost"] + 1e-9
@@ -85,6 +90,21 @@ def test_solved_json_has_trajectory_and_raw_cost(scene_file, tmp_path):
     table = np.array(rows[1:], dtype=float)
     np.testing.assert_array_equal(table[:, 0], times)
     np.testing.assert_array_equal(table[:, 1:], np.hstack(positions))
+
+
+def test_json_text_is_json_with_rows_on_one_line():
+    from lazymapf.cli import json_text
+
+    payload = {"q": [1.0, -2.5e20, 1e-300], "empty": [],
+               "rows": [[1, 2], [3.5, float("inf")]], "flags": [True, False], "mixed": [1, "x"],
+               "odd": [float("nan"), np.float64(0.1)], "deep": {"t": [0.0, 0.5]}}
+    text = json_text(payload)
+    assert json.dumps(json.loads(text)) == json.dumps(payload)
+    assert '"q": [1.0, -2.5e+20, 1e-300]' in text and '"t": [0.0, 0.5]' in text
+    assert "[3.5, Infinity]" in text and "[NaN, 0.1]" in text
+    # a string that looks like a row placeholder is kept as it is
+    trap = {"name": "\u0091row0\u0092", **payload}
+    assert json.dumps(json.loads(json_text(trap))) == json.dumps(trap)
 
 
 def test_no_shortcut_returns_the_planner_path(scene_file, tmp_path):
