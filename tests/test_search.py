@@ -14,9 +14,12 @@ from scipy.sparse import csr_matrix
 from scipy.sparse.csgraph import dijkstra
 from scipy.spatial import cKDTree
 
-from lazymapf.result import Status
+from lazymapf.result import Stats, Status
 from lazymapf.roadmap.graph import QueryGraph, Roadmap
-from lazymapf.search import SEARCHES, astar, leastar
+from lazymapf.search import SEARCHES, astar, lazysp, leastar
+from lazymapf.search.astar import astar_core
+from lazymapf.search.leastar import leastar_core
+from lazymapf.search.protocol import EdgeMemo
 from lazymapf.search.spacetime import FOREVER, ConstraintSet
 
 # --------------------------------------------------------------------------- toy graphs
@@ -321,6 +324,57 @@ def test_unconstrained_spacetime_is_plain(seed, dim):
         assert spt.status is plain.status and spt.vertices == plain.vertices
         assert spt.cost == plain.cost
         assert spt.stats.vertex_expansions == plain.stats.vertex_expansions
+
+
+def lazysp_spacetime(toy: Toy, eps: float):
+    """LazySP's rounds on the space-time A* loop (what lazysp ran before its
+    constraint-free A*): the reference its rounds must repeat exactly."""
+    known: dict = {}
+    while True:
+        status, goal, labels = astar_core(
+            toy.graph, lambda u, v: known.get((min(u, v), max(u, v)), True), eps, None, None,
+            Stats())
+        if status is not Status.SOLVED:
+            return status, []
+        path = labels.path(goal)
+        for u, v in zip(path, path[1:]):
+            key = (min(u, v), max(u, v))
+            if key not in known:
+                known[key] = toy.valid(u, v)
+                if not known[key]:
+                    break
+        else:
+            return status, path
+
+
+@settings(max_examples=150, deadline=None)
+@given(seed=seeds, dim=st.sampled_from([3, 7]), exact=st.booleans(),
+       eps=st.sampled_from([1.0, 2.0]), p_invalid=st.sampled_from([0.0, 0.3, 0.6]),
+       wait_cost=st.sampled_from([0.0, 1.0]))
+def test_constraint_free_loops_repeat_the_spacetime_loops(seed, dim, exact, eps, p_invalid, wait_cost):
+    """A*, LEA* and LazySP without constraints run label-free loops (search.plain):
+    they must evaluate the same edges in the same order and return the same path
+    as the space-time loops (``*_core``) do without constraints."""
+    toy = Toy(seed, dim=dim, exact=exact, p_invalid=p_invalid)
+    for search, core in ((astar, astar_core), (leastar, leastar_core)):
+        toy.reset()
+        plain = search(toy.graph, toy.valid, eps=eps, wait_cost=wait_cost)
+        calls = toy.calls
+        toy.reset()
+        stats = Stats()
+        status, lid, labels = core(toy.graph, EdgeMemo(toy.valid), eps, None, None, stats, wait_cost)
+        spt = labels.result(toy.graph, status, stats, 0.0, lid)
+        assert toy.calls == calls
+        assert spt.status is plain.status and spt.vertices == plain.vertices
+        assert spt.cost == plain.cost
+        assert spt.stats.vertex_expansions == plain.stats.vertex_expansions
+    toy.reset()
+    res = lazysp(toy.graph, toy.valid, eps=eps)
+    calls = toy.calls
+    toy.reset()
+    status, path = lazysp_spacetime(toy, eps)
+    assert toy.calls == calls
+    assert res.status is status and res.vertices == path
 
 
 @settings(max_examples=60, deadline=None)

@@ -7,6 +7,7 @@ from heapq import heappop, heappush
 
 from ..result import SearchResult, Stats, Status
 from .keys import tie_band
+from .plain import astar_plain, plain_result
 from .protocol import Deadline, EdgeMemo, EdgeValid, SearchGraph
 from .spacetime import NEVER, OPEN, Constraints, Labels
 
@@ -19,10 +20,14 @@ def astar(graph: SearchGraph, valid: EdgeValid, eps: float = 1.0,
     Expanding a vertex evaluates every outgoing edge to a not-closed
     neighbour, as A* does when it generates successors. With ``constraints``
     it searches space-time labels (see :mod:`.spacetime`), each step waited
-    costing ``wait_cost``.
+    costing ``wait_cost``. Without constraints it runs the label-free loop of
+    :mod:`.plain` (same order, same edges, same answer).
     """
     t0 = time.perf_counter()
     stats = Stats()
+    if not constraints:
+        status, path, cost = astar_plain(graph, EdgeMemo(valid), eps, deadline, stats, wait_cost)
+        return plain_result(graph, status, stats, t0, path, cost)
     status, goal, labels = astar_core(graph, EdgeMemo(valid), eps, constraints, deadline, stats,
                                       wait_cost)
     return labels.result(graph, status, stats, t0, goal)

@@ -5,9 +5,8 @@ from __future__ import annotations
 import time
 
 from ..result import SearchResult, Stats, Status
-from .astar import astar_core
+from .plain import Adjacency, astar_plain, plain_result
 from .protocol import Deadline, EdgeValid, SearchGraph
-from .spacetime import Labels
 
 
 def lazysp(graph: SearchGraph, valid: EdgeValid, eps: float = 1.0,
@@ -16,25 +15,22 @@ def lazysp(graph: SearchGraph, valid: EdgeValid, eps: float = 1.0,
 
     Each round runs A* (h = eps * L1, no evaluation) on the graph minus the
     edges known to be invalid, then evaluates the path's unknown edges in
-    order until one fails (next round) or all pass (the answer).
+    order until one fails (next round) or all pass (the answer). The rounds
+    share the graph's adjacency lists (:class:`~.plain.Adjacency`).
     """
     t0 = time.perf_counter()
     stats = Stats()
     clock = Deadline(deadline)
     known: dict[tuple[int, int], bool] = {}  # unordered pair -> validity
-    # Only for reporting a failed run: no labels to read a path from.
-    empty = Labels.for_query(graph)
-
-    def not_known_invalid(u: int, v: int) -> bool:
-        return known.get((u, v) if u < v else (v, u), True)
-
+    blocked: dict[int, set[int]] = {}  # vertex -> neighbours known invalid (both directions)
+    adjacency = Adjacency(graph)
     while True:
         if clock.expired():
-            return empty.result(graph, Status.TIMEOUT, stats, t0, -1)
-        status, goal, labels = astar_core(graph, not_known_invalid, eps, None, deadline, stats)
+            return plain_result(graph, Status.TIMEOUT, stats, t0, [], float("inf"))
+        status, path, cost = astar_plain(graph, None, eps, deadline, stats, blocked=blocked,
+                                         adjacency=adjacency)
         if status is not Status.SOLVED:
-            return labels.result(graph, status, stats, t0, -1)
-        path = labels.path(goal)  # plain search: one vertex per step, no waits
+            return plain_result(graph, status, stats, t0, [], float("inf"))
         all_valid = True
         for u, v in zip(path, path[1:]):
             key = (u, v) if u < v else (v, u)
@@ -42,7 +38,9 @@ def lazysp(graph: SearchGraph, valid: EdgeValid, eps: float = 1.0,
                 continue
             ok = known[key] = bool(valid(u, v))
             if not ok:
+                blocked.setdefault(u, set()).add(v)
+                blocked.setdefault(v, set()).add(u)
                 all_valid = False
                 break
         if all_valid:
-            return labels.result(graph, Status.SOLVED, stats, t0, goal)
+            return plain_result(graph, Status.SOLVED, stats, t0, path, cost)

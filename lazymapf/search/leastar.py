@@ -7,6 +7,7 @@ from heapq import heappop, heappush
 
 from ..result import SearchResult, Stats, Status
 from .keys import tie_band
+from .plain import leastar_plain, plain_result
 from .protocol import Deadline, EdgeMemo, EdgeValid, SearchGraph
 from .spacetime import DEAD, Constraints, Labels
 
@@ -24,10 +25,26 @@ def leastar(graph: SearchGraph, valid: EdgeValid, eps: float = 1.0,
     no evaluation (each step waited costs ``wait_cost`` in the search).
 
     ``stats.vertex_expansions`` counts the times a label's out-edges were queued.
+    Without constraints it runs the label-free loop of :mod:`.plain` (same
+    order, same edges, same answer).
     """
     t0 = time.perf_counter()
     stats = Stats()
     valid = EdgeMemo(valid)
+    if not constraints:
+        status, path, cost = leastar_plain(graph, valid, eps, deadline, stats)
+        return plain_result(graph, status, stats, t0, path, cost)
+    status, found, labels = leastar_core(graph, valid, eps, constraints, deadline, stats, wait_cost)
+    return labels.result(graph, status, stats, t0, found)
+
+
+def leastar_core(graph: SearchGraph, valid: EdgeValid, eps: float,
+                 constraints: Constraints | None, deadline: float | None, stats: Stats,
+                 wait_cost: float = 0.0) -> tuple[Status, int, Labels]:
+    """The space-time LEA* loop; returns (status, goal label id, labels).
+
+    ``valid`` is called as given (the caller memoises it).
+    """
     goal = graph.goal
     labels = Labels.for_query(graph, constraints, wait_cost)
     st = labels.st
@@ -89,7 +106,7 @@ def leastar(graph: SearchGraph, valid: EdgeValid, eps: float = 1.0,
         expand(nid, item[0])
     stats.vertex_expansions += expansions
     stats.queue_operations += pushes + pops
-    return labels.result(graph, status, stats, t0, found)
+    return status, found, labels
 
 
 def _entry(f_e: float, f_src: float, g_src: float, src: int, g_new: float, dst: int,

@@ -1,0 +1,260 @@
+"""Constraint-free A* and LEA*: the same searches without the space-time labels.
+
+Without constraints every vertex has at most one live label (:mod:`.spacetime`),
+so a label is a vertex's best g so far, dominance is one comparison and the
+successor rule is the roadmap's adjacency. These loops are what
+:func:`~.astar.astar`, :func:`~.leastar.leastar` and :func:`~.lazysp.lazysp`
+run when there are no constraints (single-arm planning, CBS/CBLS root
+searches): they pop, evaluate and break ties exactly as the space-time loops
+do (same keys, same order, same edges evaluated, same answer; the tests
+compare the two), at a fraction of the per-neighbour cost. The only counter
+that differs is ``queue_operations`` (LEA* queues each label's out-edges as
+one sorted run, below).
+"""
+
+from __future__ import annotations
+
+import time
+from heapq import heappop, heappush
+
+import numpy as np
+
+from ..result import SearchResult, Stats, Status
+from .keys import TIE_RTOL
+from .protocol import Deadline, EdgeValid, SearchGraph
+
+INF = float("inf")
+
+
+class Adjacency:
+    """A graph's neighbour ids and edge lengths as Python lists, converted once per vertex.
+
+    The inner loops index plain lists (several times faster than numpy
+    scalars); LazySP's rounds expand the same vertices again and share one.
+    """
+
+    __slots__ = ("_graph", "_lists")
+
+    def __init__(self, graph: SearchGraph):
+        self._graph = graph
+        self._lists: dict[int, tuple[list[int], list[float]]] = {}
+
+    def __call__(self, v: int) -> tuple[list[int], list[float]]:
+        out = self._lists.get(v)
+        if out is None:
+            ids, lens = self._graph.neighbors(v)
+            out = self._lists[v] = (ids.tolist(), lens.tolist())
+        return out
+
+
+def plain_result(graph: SearchGraph, status: Status, stats: Stats, t0: float,
+                 vertices: list[int], cost: float) -> SearchResult:
+    """SearchResult of a plain search; stamps ``stats.time_s`` since ``t0``."""
+    stats.time_s += time.perf_counter() - t0
+    if status is not Status.SOLVED:
+        return SearchResult(status=status, stats=stats)
+    configs = np.stack([np.asarray(graph.config(v), dtype=np.float64) for v in vertices])
+    return SearchResult(status=status, vertices=vertices, configs=configs, cost=float(cost),
+                        stats=stats)
+
+
+def astar_plain(graph: SearchGraph, valid: EdgeValid | None, eps: float, deadline: float | None,
+                stats: Stats, wait_cost: float = 0.0,
+                blocked: dict[int, set[int]] | None = None,
+                adjacency: Adjacency | None = None) -> tuple[Status, list[int], float]:
+    """A* without constraints; returns (status, path, cost).
+
+    ``valid`` is called as given, for every neighbour that is not closed, in
+    the space-time loop's order (closed test, then ``valid``, then dominance).
+    ``blocked`` (LazySP): v -> neighbours known invalid, instead of ``valid``.
+    ``wait_cost`` only decides, as in the space-time loop, whether a closed
+    vertex may be reached again more cheaply (with eps > 1): waits need
+    constraints.
+    """
+    start, goal = graph.start, graph.goal
+    n = graph.num_vertices
+    h = graph.heuristic(goal, eps)
+    adj = adjacency or Adjacency(graph)
+    clock = Deadline(deadline)
+    g = [INF] * n
+    closed_g = [INF] * n  # g at which the vertex was expanded (inf: open)
+    # Labels as in the space-time loop (vertex, parent label): a vertex reached
+    # again more cheaply after its expansion (wait_cost, eps > 1) keeps the
+    # path its first label had for the labels built on it.
+    live = [-1] * n
+    lab_vertex, lab_parent = [start], [-1]
+    g[start] = 0.0
+    live[start] = 0
+    # (f, -g, vertex): the space-time loop's (f, -g, state key, label) with the
+    # key equal to the vertex and at most one live entry per (vertex, g).
+    heap = [(h[start], -0.0, start)]
+    pushes = pops = expansions = 0
+    status = Status.NO_SOLUTION
+    rtol = TIE_RTOL
+    while heap:
+        if clock.expired():
+            status = Status.TIMEOUT
+            break
+        fs, ng, v = heappop(heap)
+        pops += 1
+        gs = -ng
+        if gs != g[v] or closed_g[v] <= gs:
+            continue  # a cheaper label reached v since, or this one was expanded
+        if v == goal:
+            status = Status.SOLVED
+            break
+        closed_g[v] = gs
+        expansions += 1
+        src = live[v]
+        tol = rtol * abs(fs)
+        lo, hi = fs - tol, fs + tol
+        ids, lens = adj(v)
+        bad = blocked.get(v) if blocked is not None else None
+        for x, w in zip(ids, lens):
+            gn = gs + w
+            cg = closed_g[x]
+            if cg != INF and (not wait_cost or cg <= gn):
+                continue
+            if bad is not None:
+                if x in bad:
+                    continue
+            elif valid is not None and not valid(v, x):
+                continue
+            if gn >= g[x]:
+                continue  # dominated by x's label (ties: the first stays)
+            g[x] = gn
+            live[x] = len(lab_vertex)
+            lab_vertex.append(x)
+            lab_parent.append(src)
+            f = gn + h[x]
+            heappush(heap, (fs if lo <= f <= hi else f, -gn, x))
+            pushes += 1
+    stats.vertex_expansions += expansions
+    stats.queue_operations += pushes + pops
+    if status is not Status.SOLVED:
+        return status, [], INF
+    return status, _chain(live[goal], lab_vertex, lab_parent), g[goal]
+
+
+def _chain(lid: int, lab_vertex: list[int], lab_parent: list[int]) -> list[int]:
+    """Vertices from the start to label ``lid``."""
+    path = []
+    while lid != -1:
+        path.append(lab_vertex[lid])
+        lid = lab_parent[lid]
+    path.reverse()
+    return path
+
+
+def leastar_plain(graph: SearchGraph, valid: EdgeValid, eps: float, deadline: float | None,
+                  stats: Stats) -> tuple[Status, list[int], float]:
+    """LEA* without constraints; returns (status, path, cost).
+
+    The space-time loop pushes one queue entry per out-edge of an expanded
+    label. Here a label's out-edges are sorted once by the order the queue
+    would pop them in (all share the source's fields of the entry key,
+    :func:`~.leastar._entry`) and only the first is queued; popping it queues
+    the next. The pops come out in the same order, so the same edges are
+    evaluated: a sorted run merged through a heap yields the order of the
+    heap of all its entries. Edges already dominated when their label is
+    expanded are left out, as the space-time loop leaves them out (dominance
+    only grows, so they would be skipped at their pop anyway).
+    """
+    start, goal = graph.start, graph.goal
+    n = graph.num_vertices
+    h = graph.heuristic(goal, eps)
+    clock = Deadline(deadline)
+    g = [INF] * n
+    live = [-1] * n  # vertex -> its live label
+    lab_vertex = [start]  # label -> vertex, parent label, g
+    lab_parent = [-1]
+    lab_g = [0.0]
+    g[start] = 0.0
+    live[start] = 0
+    heap: list[tuple] = []
+    pushes = pops = expansions = 0
+    rtol = TIE_RTOL
+    neighbors = graph.neighbors
+
+    def expand(lid: int, v: int, gs: float, fs: float) -> None:
+        """Queue the first of the sorted out-edges of label ``lid`` (vertex v, key fs)."""
+        nonlocal pushes, expansions
+        expansions += 1
+        tol = rtol * abs(fs)
+        lo, hi = fs - tol, fs + tol
+        ids, lens = neighbors(v)
+        run = []
+        for x, w in zip(ids.tolist(), lens.tolist()):
+            gn = gs + w
+            if gn < g[x]:
+                f = gn + h[x]
+                if lo <= f <= hi:
+                    f = fs
+                # Within one source, _entry's keys order by (f(e), [f(src) >= f(e)],
+                # -g_new, target): the source's own fields are equal.
+                run.append((f, fs >= f, -gn, x))
+        if run:
+            run.sort()
+            cur = [lid, v, gs, fs, run, 0]
+            heappush(heap, _key(cur, run[0]))
+            pushes += 1
+
+    status, found = Status.NO_SOLUTION, -1
+    best = INF  # key (f) of the best accepted goal label so far
+    if start == goal:
+        status, found = Status.SOLVED, 0
+    else:
+        expand(0, start, 0.0, h[start])
+    while heap:
+        if clock.expired():
+            status = Status.TIMEOUT
+            break
+        item = heappop(heap)
+        pops += 1
+        fe = item[0]
+        if best <= fe:
+            break
+        cur = item[-1]
+        lid, v = cur[0], cur[1]
+        if live[v] != lid:
+            continue  # stale: a better label at the source since (its whole run)
+        run = cur[4]
+        k = cur[5]
+        _, _, ngn, x = run[k]
+        k += 1
+        if k < len(run):
+            cur[5] = k
+            heappush(heap, _key(cur, run[k]))
+            pushes += 1
+        gn = -ngn
+        if g[x] <= gn:
+            continue  # x already reached as cheaply: no evaluation needed
+        if not valid(v, x):
+            continue
+        nid = len(lab_vertex)
+        lab_vertex.append(x)
+        lab_parent.append(lid)
+        lab_g.append(gn)
+        g[x] = gn
+        live[x] = nid
+        if x == goal:
+            if fe < best:
+                best, found, status = fe, nid, Status.SOLVED
+            continue  # out-edges of an accepted goal have f >= f(goal): never useful
+        expand(nid, x, gn, fe)
+    stats.vertex_expansions += expansions
+    stats.queue_operations += pushes + pops
+    if status is not Status.SOLVED:
+        return status, [], INF
+    return status, _chain(found, lab_vertex, lab_parent), lab_g[found]
+
+
+def _key(cur: list, edge: tuple) -> tuple:
+    """The queue entry of ``edge`` (f, flag, -g_new, target) of run ``cur``: the
+    key :func:`~.leastar._entry` gives it, then the run (never compared: keys
+    are unique, as no two live entries share source and target)."""
+    f, flag, ngn, x = edge
+    lid, v, gs, fs = cur[0], cur[1], cur[2], cur[3]
+    if flag:
+        return (f, 1, fs, -gs, v, ngn, x, cur)
+    return (f, 0, ngn, x, -gs, v, cur)
