@@ -178,14 +178,16 @@ def _kind(model: pin.Model, j: int) -> str:
     raise ValueError(f"unsupported joint {model.names[j]} ({name})")
 
 
-def displacement_weights(model: pin.Model, geom: pin.GeometryModel) -> np.ndarray:
+def displacement_weights(model: pin.Model, geom: pin.GeometryModel,
+                         chains: list[list[int]] | None = None) -> np.ndarray:
     """Matrix W (ngeoms x nq): a point of geometry g moves by at most ``W[g] . |dq|``.
 
     For revolute joint j upstream of g's joint k: ``W[g, j]`` is the chain
     length from j's origin to the farthest point of g, i.e. the sum of the
     joint offsets ``|t_i|`` for the joints i after j up to k (plus the travel of
     prismatic joints among them) and g's extent from k's origin. Prismatic
-    joints get weight 1. Geometry fixed to the world gets zeros.
+    joints get weight 1. Geometry fixed to the world gets zeros. ``chains``:
+    :func:`joint_chains` of ``model``, when the caller has them already.
     """
     lo, hi = np.asarray(model.lowerPositionLimit, float), np.asarray(model.upperPositionLimit, float)
     kinds = ["R"] + [_kind(model, i) for i in range(1, model.njoints)]
@@ -196,7 +198,7 @@ def displacement_weights(model: pin.Model, geom: pin.GeometryModel) -> np.ndarra
         offset[i] = np.linalg.norm(placements[i].translation)
         if kinds[i] == "P":
             offset[i] += max(abs(lo[idx[i]]), abs(hi[idx[i]]))
-    chains = joint_chains(model)
+    chains = joint_chains(model) if chains is None else chains
     W = np.zeros((geom.ngeoms, model.nq))
     for g, obj in enumerate(geom.geometryObjects):
         chain = chains[obj.parentJoint]
@@ -209,13 +211,17 @@ def displacement_weights(model: pin.Model, geom: pin.GeometryModel) -> np.ndarra
 
 
 def pair_weights(model: pin.Model, geom: pin.GeometryModel, ids: list[tuple[int, int]],
-                 weights: np.ndarray | None = None) -> np.ndarray:
+                 weights: np.ndarray | None = None,
+                 chains: list[list[int]] | None = None) -> np.ndarray:
     """Matrix (npairs x nq): geometries a and b of a pair approach each other by at most
-    ``row . |dq|``. Joints upstream of both move them rigidly together and get zero."""
-    Wg = displacement_weights(model, geom) if weights is None else weights
+    ``row . |dq|``. Joints upstream of both move them rigidly together and get zero.
+    ``weights`` and ``chains``: :func:`displacement_weights` and :func:`joint_chains`
+    of the model, when the caller has them already."""
+    chains = joint_chains(model) if chains is None else chains
+    Wg = displacement_weights(model, geom, chains) if weights is None else weights
     if not ids:
         return np.zeros((0, model.nq))
-    chains, idx = joint_chains(model), list(model.idx_qs)
+    idx = list(model.idx_qs)
     upstream = np.zeros((geom.ngeoms, model.nq), dtype=bool)
     for g, obj in enumerate(geom.geometryObjects):
         upstream[g, [idx[j] for j in chains[obj.parentJoint]]] = True
@@ -265,8 +271,9 @@ class CertifiedChecker:
         self._mesh_budget = MESH_BUDGET
         self._pa = np.array([a for a, _ in ids], dtype=np.int64)
         self._pb = np.array([b for _, b in ids], dtype=np.int64)
-        self.geometry_weights = Wg = displacement_weights(model, geom)
-        self.W = pair_weights(model, geom, ids, Wg)
+        chains = joint_chains(model)
+        self.geometry_weights = Wg = displacement_weights(model, geom, chains)
+        self.W = pair_weights(model, geom, ids, Wg, chains)
         centers, radii = [], []
         for obj in geom.geometryObjects:
             c, r = bounding_sphere(obj.geometry)
@@ -401,8 +408,9 @@ class SweptSampleCertifier:
         self.margin = float(margin)
         self.num_pairs = len(pairs)
         ids = [(geom.getGeometryId(a), geom.getGeometryId(b)) for a, b in pairs]
-        W = displacement_weights(model, geom)
-        Wp = pair_weights(model, geom, ids, W)
+        chains = joint_chains(model)
+        W = displacement_weights(model, geom, chains)
+        Wp = pair_weights(model, geom, ids, W, chains)
         ia = np.array([a for a, _ in ids], dtype=np.int64)
         ib = np.array([b for _, b in ids], dtype=np.int64)
         close = Wp.sum(axis=1) < self.RELATIVE * (W[ia] + W[ib]).sum(axis=1)

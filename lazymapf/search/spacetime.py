@@ -175,14 +175,20 @@ class SpaceTime:
         last = wv[i] if wv and i < len(wv) else H
         out: list[Move] = []
         waits = self.waits
-        # Most moves meet no constraint: no deadline, none on an edge out of
-        # v, no wait at x. They leave at once (what _moves_to would find) at
-        # the cost of one set test instead of a call.
-        plain = self.arrive_by is None and v not in self.moves_from
+        # Most moves meet no constraint: none on an edge out of v, no wait at
+        # x. They leave at once (what _moves_to would find) at the cost of one
+        # set test instead of a call, or, past the arrival deadline (a move
+        # must end by arrive_by - 1 to reach the goal in time), not at all.
+        if v in self.moves_from:
+            for x, w in zip(ids, lens):
+                self._moves_to(out, v, x, w, a, last)
+            return out
+        in_time = self.arrive_by is None or a <= self.arrive_by - 1
         arrival = a + 1 if a + 1 < H else H
         for x, w in zip(ids, lens):
-            if plain and x not in waits:
-                out.append((x, w, a, arrival, x))
+            if x not in waits:
+                if in_time:
+                    out.append((x, w, a, arrival, x))
             else:
                 self._moves_to(out, v, x, w, a, last)
         return out
