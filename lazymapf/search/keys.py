@@ -24,3 +24,30 @@ def tie_band(f_src: float) -> tuple[float, float]:
     [lo, hi] gets key ``f_src`` (the searches inline the test: innermost loop)."""
     tol = TIE_RTOL * abs(f_src)
     return f_src - tol, f_src + tol
+
+
+def edge_entry(f_e: float, f_src: float, g_src: float, src: int, g_new: float, dst: int,
+               payload: object) -> tuple:
+    """Queue entry for the edge from state key ``src`` to state key ``dst``, ordered
+    by f(e) and then A*'s tie-breaking.
+
+    Equal f(e) is common with an L1 heuristic (every edge that heads straight
+    for the goal keeps f), and the order within a tie decides which edges get
+    evaluated. The order mirrors A* (ties to larger g, then smaller key) so that
+    LEA* never evaluates an edge of a vertex A* would not expand (Prop. 3):
+
+    - edges whose source has a smaller f stand for A*'s already generated open
+      vertices: they go first, ordered like A*'s open list, by the target's
+      (-g, key);
+    - edges that keep (or, with eps > 1, lower) the source's f continue A*'s
+      expansion from the source: ordered by the source's A* key (f, -g, key),
+      then the target's (-g, key).
+
+    ``payload`` rides along at the end. It is never compared: no two entries
+    share source and target state with equal g, so the keys differ before it.
+    Within one source the entries order by (f(e), [f_src >= f(e)], -g_new, dst):
+    the searches queue a source's out-edges as one run sorted that way.
+    """
+    if f_src < f_e:
+        return (f_e, 0, -g_new, dst, -g_src, src, payload)
+    return (f_e, 1, f_src, -g_src, src, -g_new, dst, payload)

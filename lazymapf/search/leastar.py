@@ -7,7 +7,7 @@ from heapq import heappop, heappush
 
 from ..result import SearchResult, Stats, Status
 from .keys import tie_band
-from .plain import leastar_plain, plain_result
+from .plain import leastar_plain, plain_result, run_head
 from .protocol import Deadline, EdgeMemo, EdgeValid, SearchGraph
 from .spacetime import DEAD, Constraints, Labels
 
@@ -55,24 +55,36 @@ def leastar_core(graph: SearchGraph, valid: EdgeValid, eps: float,
     pushes = pops = expansions = 0
 
     def expand(lid: int, fs: float) -> None:
-        """Queue the out-edges of label ``lid``, whose key is ``fs``."""
+        """Queue the out-edges of label ``lid``, whose key is ``fs``, as one sorted run.
+
+        One entry per run is in the queue at a time, its next edge in the
+        order the queue would pop them (as in :func:`.plain.leastar_plain`):
+        within one source :func:`.keys.edge_entry`'s keys order by (f(e), [f(src) >=
+        f(e)], -g_new, target key, then the move's departure and interval).
+        """
         nonlocal pushes, expansions
         expansions += 1
         v, a, gs = labels.rec[lid][:3]
-        src = labels.key(lid)
         lo, hi = tie_band(fs)
         ids, lens = graph.neighbors(v)
         front = labels.front
+        dominated = labels.dominated
+        run = []
         for x, w, depart, a1, iv in st.successors(v, a, ids.tolist(), lens.tolist()):
             gn = gs + w
             # An edge that cannot improve on x's labels now never will with
             # this label: a dominating label at v queues fresh copies. (The
             # ``in`` test skips the call for a first visit of the interval.)
-            if iv not in front or not labels.dominated(iv, a1, gn):
+            if iv not in front or not dominated(iv, a1, gn):
                 f = gn + h[x]
-                heappush(heap, _entry(fs if lo <= f <= hi else f, fs, gs, src, gn, a1 * n + x,
-                                      (lid, depart, iv)))
-                pushes += 1
+                if lo <= f <= hi:
+                    f = fs
+                run.append((f, fs >= f, -gn, a1 * n + x, depart, iv))
+        if run:
+            run.sort()
+            cur = [lid, labels.key(lid), gs, fs, run, 0]
+            heappush(heap, run_head(cur, run[0]))
+            pushes += 1
 
     status, found = Status.NO_SOLUTION, -1
     best = float("inf")  # key (f) of the best accepted goal label so far
@@ -80,6 +92,7 @@ def leastar_core(graph: SearchGraph, valid: EdgeValid, eps: float,
         status, found = Status.SOLVED, 0
     else:
         expand(0, h[graph.start])
+    status_of, rec = labels.status, labels.rec
     while heap:
         if clock.expired():
             status = Status.TIMEOUT
@@ -88,13 +101,22 @@ def leastar_core(graph: SearchGraph, valid: EdgeValid, eps: float,
         pops += 1
         if best <= item[0]:
             break
-        dst, gn, (lid, depart, iv) = _payload(item)
-        if labels.status[lid] == DEAD:
-            continue  # stale: a better label at the source was found since
+        cur = item[-1]
+        lid = cur[0]
+        if status_of[lid] == DEAD:
+            continue  # stale: a better label at the source was found since (the whole run)
+        run, k = cur[4], cur[5]
+        _, _, ngn, dst, depart, iv = run[k]
+        k += 1
+        if k < len(run):
+            cur[5] = k
+            heappush(heap, run_head(cur, run[k]))
+            pushes += 1
+        gn = -ngn
         a1, x = divmod(dst, n)
         if labels.dominated(iv, a1, gn):
             continue  # x already reached as early and as cheaply: no evaluation needed
-        if not valid(labels.rec[lid][0], x):
+        if not valid(rec[lid][0], x):
             continue
         nid = labels.add(iv, x, a1, gn, lid, depart)
         if labels.accepts(nid):
@@ -108,34 +130,3 @@ def leastar_core(graph: SearchGraph, valid: EdgeValid, eps: float,
     stats.queue_operations += pushes + pops
     return status, found, labels
 
-
-def _entry(f_e: float, f_src: float, g_src: float, src: int, g_new: float, dst: int,
-           move: tuple[int, int, int]) -> tuple:
-    """Queue entry for the edge from state key ``src`` to state key ``dst``, ordered
-    by f(e) and then A*'s tie-breaking.
-
-    Equal f(e) is common with an L1 heuristic (every edge that heads straight
-    for the goal keeps f), and the order within a tie decides which edges get
-    evaluated. The order mirrors A* (ties to larger g, then smaller key) so that
-    LEA* never evaluates an edge of a vertex A* would not expand (Prop. 3):
-
-    - edges whose source has a smaller f stand for A*'s already generated open
-      vertices: they go first, ordered like A*'s open list, by the target's
-      (-g, key);
-    - edges that keep (or, with eps > 1, lower) the source's f continue A*'s
-      expansion from the source: ordered by the source's A* key (f, -g, key),
-      then the target's (-g, key).
-
-    ``move`` (source label id, departure time, target interval id) rides along
-    at the end as payload.
-    """
-    if f_src < f_e:
-        return (f_e, 0, -g_new, dst, -g_src, src, move)
-    return (f_e, 1, f_src, -g_src, src, -g_new, dst, move)
-
-
-def _payload(item: tuple) -> tuple[int, float, tuple[int, int, int]]:
-    """(target state key, g_new, move) of an :func:`_entry`."""
-    if item[1]:
-        return item[6], -item[5], item[7]
-    return item[3], -item[2], item[6]

@@ -20,7 +20,7 @@ from heapq import heappop, heappush
 import numpy as np
 
 from ..result import SearchResult, Stats, Status
-from .keys import TIE_RTOL
+from .keys import TIE_RTOL, edge_entry
 from .protocol import Deadline, EdgeValid, SearchGraph
 
 INF = float("inf")
@@ -153,7 +153,7 @@ def leastar_plain(graph: SearchGraph, valid: EdgeValid, eps: float, deadline: fl
     The space-time loop pushes one queue entry per out-edge of an expanded
     label. Here a label's out-edges are sorted once by the order the queue
     would pop them in (all share the source's fields of the entry key,
-    :func:`~.leastar._entry`) and only the first is queued; popping it queues
+    :func:`~.keys.edge_entry`) and only the first is queued; popping it queues
     the next. The pops come out in the same order, so the same edges are
     evaluated: a sorted run merged through a heap yields the order of the
     heap of all its entries. Edges already dominated when their label is
@@ -196,7 +196,7 @@ def leastar_plain(graph: SearchGraph, valid: EdgeValid, eps: float, deadline: fl
         if run:
             run.sort()
             cur = [lid, v, gs, fs, run, 0]
-            heappush(heap, _key(cur, run[0]))
+            heappush(heap, run_head(cur, run[0]))
             pushes += 1
 
     status, found = Status.NO_SOLUTION, -1
@@ -224,7 +224,7 @@ def leastar_plain(graph: SearchGraph, valid: EdgeValid, eps: float, deadline: fl
         k += 1
         if k < len(run):
             cur[5] = k
-            heappush(heap, _key(cur, run[k]))
+            heappush(heap, run_head(cur, run[k]))
             pushes += 1
         gn = -ngn
         if g[x] <= gn:
@@ -249,12 +249,8 @@ def leastar_plain(graph: SearchGraph, valid: EdgeValid, eps: float, deadline: fl
     return status, _chain(found, lab_vertex, lab_parent), lab_g[found]
 
 
-def _key(cur: list, edge: tuple) -> tuple:
-    """The queue entry of ``edge`` (f, flag, -g_new, target) of run ``cur``: the
-    key :func:`~.leastar._entry` gives it, then the run (never compared: keys
-    are unique, as no two live entries share source and target)."""
-    f, flag, ngn, x = edge
-    lid, v, gs, fs = cur[0], cur[1], cur[2], cur[3]
-    if flag:
-        return (f, 1, fs, -gs, v, ngn, x, cur)
-    return (f, 0, ngn, x, -gs, v, cur)
+def run_head(cur: list, edge: tuple) -> tuple:
+    """Queue entry of ``edge`` (f(e), flag, -g_new, target key, ...) of the run
+    ``cur`` (label, its state key, g, f, sorted edges, position): the key
+    :func:`~.keys.edge_entry` gives the edge, with the run as payload."""
+    return edge_entry(edge[0], cur[3], cur[2], cur[1], -edge[2], edge[3], cur)
