@@ -7,7 +7,7 @@ from heapq import heappop, heappush
 
 from ..result import SearchResult, Stats, Status
 from .keys import tie_band
-from .plain import leastar_plain, plain_result, run_head
+from .plain import advance_run, leastar_plain, plain_result, run_head
 from .protocol import Deadline, EdgeMemo, EdgeValid, SearchGraph
 from .spacetime import DEAD, Constraints, Labels
 
@@ -105,13 +105,8 @@ def leastar_core(graph: SearchGraph, valid: EdgeValid, eps: float,
         lid = cur[0]
         if status_of[lid] == DEAD:
             continue  # stale: a better label at the source was found since (the whole run)
-        run, k = cur[4], cur[5]
-        _, _, ngn, dst, depart, iv = run[k]
-        k += 1
-        if k < len(run):
-            cur[5] = k
-            heappush(heap, run_head(cur, run[k]))
-            pushes += 1
+        _, _, ngn, dst, depart, iv = cur[4][cur[5]]
+        pushes += advance_run(heap, cur)
         gn = -ngn
         a1, x = divmod(dst, n)
         if labels.dominated(iv, a1, gn):

@@ -218,14 +218,8 @@ def leastar_plain(graph: SearchGraph, valid: EdgeValid, eps: float, deadline: fl
         lid, v = cur[0], cur[1]
         if live[v] != lid:
             continue  # stale: a better label at the source since (its whole run)
-        run = cur[4]
-        k = cur[5]
-        _, _, ngn, x = run[k]
-        k += 1
-        if k < len(run):
-            cur[5] = k
-            heappush(heap, run_head(cur, run[k]))
-            pushes += 1
+        _, _, ngn, x = cur[4][cur[5]]
+        pushes += advance_run(heap, cur)
         gn = -ngn
         if g[x] <= gn:
             continue  # x already reached as cheaply: no evaluation needed
@@ -254,3 +248,14 @@ def run_head(cur: list, edge: tuple) -> tuple:
     ``cur`` (label, its state key, g, f, sorted edges, position): the key
     :func:`~.keys.edge_entry` gives the edge, with the run as payload."""
     return edge_entry(edge[0], cur[3], cur[2], cur[1], -edge[2], edge[3], cur)
+
+
+def advance_run(heap: list, cur: list) -> int:
+    """Queue the edge after the head of run ``cur`` (just popped), if any; returns
+    how many entries were pushed (0 or 1)."""
+    k = cur[5] + 1
+    if k < len(cur[4]):
+        cur[5] = k
+        heappush(heap, run_head(cur, cur[4][k]))
+        return 1
+    return 0
