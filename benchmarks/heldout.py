@@ -2,7 +2,10 @@
 defaults, every answer re-checked by lazymapf.validate at 4x the resolution on its path
 and on its trajectory samples.
 
-    .venv/bin/python benchmarks/heldout.py gen DIR           # 60 scenes, seeds 9101-9130
+    .venv/bin/python benchmarks/heldout.py gen DIR [--seed S] [--no-walls]
+        # 60 scenes; seeds S+1... (default S = 9100, the set of session 3). --no-walls
+        # keeps only queries that lazymapf.walls does not prove infeasible (from up to
+        # 12 drawn per cell), so that the set measures solving, not proofs.
     .venv/bin/python benchmarks/heldout.py run DIR OUT.jsonl [--filter TEXT]
     .venv/bin/python benchmarks/heldout.py one SCENE.toml    # one JSON row
 
@@ -18,20 +21,38 @@ import time
 from pathlib import Path
 import numpy as np
 
-def gen(out):
+def without_walls(scenes, keep):
+    """The first ``keep`` scenes in which no arm has a wall between its start and goal."""
+    from lazymapf.walls import find_wall
+    good = [s for s in scenes
+            if not any(find_wall(s.world, i, s.problem.starts[i], s.problem.goals[i])
+                       for i in range(s.problem.num_arms))]
+    return good[:keep]
+
+
+def gen(out, seed=9100, no_walls=False):
+    from lazymapf import scenegen
     from lazymapf.scenegen import (generate, sample_queries, sample_queries_sequential, workcell_bases,
-        workcell_obstacles, shelf_obstacles, rows_bases, _arm_yaw, write_scenes)
+        workcell_obstacles, shelf_obstacles, rows_bases, _arm_yaw)
     out = Path(out)
-    S = 9100
+    S = seed
+    draws = 12 if no_walls else 2
+
+    def write_scenes(scenes, directory, stem):
+        if no_walls:
+            scenes = without_walls(scenes, 2)
+            print(directory.name, len(scenes), "wall-free queries", flush=True)
+        if scenes:
+            scenegen.write_scenes(scenes, directory, stem)
     for robot in ("panda", "ur5", "xarm7", "iiwa14"):
         for boxes in (8, 12):
             S += 1
-            write_scenes(generate("tabletop", robot, 2, S, boxes=boxes), out / f"tabletop-{robot}-b{boxes}", "q")
+            write_scenes(generate("tabletop", robot, draws, S, boxes=boxes), out / f"tabletop-{robot}-b{boxes}", "q")
     for arms in (2, 3, 4, 5):
         S += 1
-        write_scenes(generate("workcell", "panda", 2, S, arms=arms, boxes=4), out / f"workcell-{arms}xpanda", "q")
+        write_scenes(generate("workcell", "panda", draws, S, arms=arms, boxes=4), out / f"workcell-{arms}xpanda", "q")
     S += 1
-    write_scenes(generate("shelf", "panda", 2, S, arms=4), out / "shelf-4xpanda", "q")
+    write_scenes(generate("shelf", "panda", draws, S, arms=4), out / "shelf-4xpanda", "q")
     mixed = ("panda", "ur5", "xarm7")
     for arms in (3, 5):
         S += 1
@@ -39,7 +60,7 @@ def gen(out):
         robots = [mixed[i % 3] for i in range(arms)]
         bases = workcell_bases(arms, spacing=0.7)
         obs = workcell_obstacles(rng, bases, 4)
-        write_scenes(sample_queries_sequential(robots, bases, obs, rng, 2, yaws=[_arm_yaw(b) for b in bases]),
+        write_scenes(sample_queries_sequential(robots, bases, obs, rng, draws, yaws=[_arm_yaw(b) for b in bases]),
                      out / f"workcell-{arms}xmixed", "q")
     for layout in ("ring", "rows"):
         for mix in ("panda", "mixed"):
@@ -52,14 +73,14 @@ def gen(out):
                 else:
                     bases, yaws = rows_bases(arms, spacing=0.75, gap=1.2)
                 obs = workcell_obstacles(rng, bases, 4)
-                write_scenes(sample_queries_sequential(robots, bases, obs, rng, 2, yaws=yaws),
+                write_scenes(sample_queries_sequential(robots, bases, obs, rng, draws, yaws=yaws),
                              out / f"{layout}-{arms}x{mix}", "q")
     for robot in ("panda", "ur5", "xarm7"):
         S += 1
         rng = np.random.default_rng(S)
         bases = workcell_bases(1, spacing=0.7, layout="line")
         obs = shelf_obstacles(bases, depth=0.35, levels=(0.25, 0.6, 0.95)) + workcell_obstacles(rng, bases, 12)[1:]
-        write_scenes(sample_queries([robot], bases, obs, rng, 2, yaws=[np.pi / 2]), out / f"hard-1x{robot}", "q")
+        write_scenes(sample_queries([robot], bases, obs, rng, draws, yaws=[np.pi / 2]), out / f"hard-1x{robot}", "q")
 
 def run_one(path):
     import lazymapf
@@ -86,7 +107,8 @@ def run_one(path):
 
 if __name__ == "__main__":
     if sys.argv[1] == "gen":
-        gen(sys.argv[2])
+        seed = int(sys.argv[sys.argv.index("--seed") + 1]) if "--seed" in sys.argv else 9100
+        gen(sys.argv[2], seed, "--no-walls" in sys.argv)
     elif sys.argv[1] == "one":
         print(json.dumps(run_one(sys.argv[2])))
     else:
