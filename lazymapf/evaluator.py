@@ -137,9 +137,12 @@ class SampledChecker:
     def config_free(self, q: np.ndarray) -> bool:
         return not self.collision.collides(np.asarray(q, dtype=float))
 
-    def motion_free(self, q0: np.ndarray, q1: np.ndarray) -> tuple[bool, int]:
-        """(free, configurations checked) for the straight motion q0 -> q1."""
-        samples = motion_samples(np.asarray(q0, dtype=float), np.asarray(q1, dtype=float), self.resolution)
+    def motion_free(self, q0: np.ndarray, q1: np.ndarray,
+                    spacing: float | None = None) -> tuple[bool, int]:
+        """(free, configurations checked) for the straight motion q0 -> q1, sampled at most
+        ``spacing`` apart (default: the resolution)."""
+        samples = motion_samples(np.asarray(q0, dtype=float), np.asarray(q1, dtype=float),
+                                 self.resolution if spacing is None else spacing)
         hit, checked = self.collision.first_collision(samples)
         return not hit, checked
 
@@ -372,13 +375,13 @@ class Evaluator:
                                 partial(certified_checker, self.world, *scope), FINE_INFLATION)
 
     def _timed_motion(self, checker: MotionChecker, q0: np.ndarray, q1: np.ndarray,
-                      how: str = "motion_free") -> bool:
+                      how: str = "motion_free", **kwargs: float | None) -> bool:
         """One real motion check, its time and visited configurations counted.
 
         ``how``: the checker's method (``certify`` for a motion already screened free).
         """
         t0 = time.perf_counter()
-        ok, checked = getattr(checker, how)(q0, q1)
+        ok, checked = getattr(checker, how)(q0, q1, **kwargs)
         self.counters.config_checks += checked
         self.counters.time_s += time.perf_counter() - t0
         return ok
@@ -415,7 +418,7 @@ class Evaluator:
                 self.counters.cache_hits += 1
                 return screened
             self.counters.edge_evaluations += 1
-            ok = self._timed_motion(self._arm[i].sampled, q0, q1)
+            ok = self._samples_free(((i,), True), q0, q1)
             if ok:
                 self._screened[key] = True
             else:
@@ -449,6 +452,35 @@ class Evaluator:
         self.counters.config_checks += checked
         self.counters.time_s += time.perf_counter() - t0
         return free
+
+    def _samples_free(self, scope: Scope, q0: np.ndarray, q1: np.ndarray,
+                      spacing: float | None = None) -> bool:
+        """The sampled check of a scope's motion (the screening tier of a certified checker)."""
+        checker = self._motion_checker(scope)
+        return self._timed_motion(getattr(checker, "sampled", checker), q0, q1, spacing=spacing)
+
+    def samples_free(self, i: int, q0: np.ndarray, q1: np.ndarray,
+                     spacing: float | None = None) -> bool:
+        """Arm i's samples along q0 -> q1, at most ``spacing`` apart (default: the
+        resolution), are free of self-collision and of the obstacles.
+
+        URDF geometry, nothing certified: the sampled check (and the screening
+        tier of a certified evaluator). A motion already evaluated is answered
+        from the cache. A sample in collision is a collision of the motion under
+        either checker, so a coarse ``spacing`` refuses motions cheaply; with a
+        certified evaluator the collision is cached as the motion's answer.
+        """
+        k0, k1 = _key(q0), _key(q1)
+        key = (i, k0, k1) if k0 <= k1 else (i, k1, k0)
+        hit = self._motion_cache.get(key)
+        if hit is not None:
+            self.counters.cache_hits += 1
+            return hit
+        ok = self._samples_free(((i,), True), np.asarray(q0, dtype=float),
+                                np.asarray(q1, dtype=float), spacing)
+        if not ok and self.certified:
+            self._motion_cache[key] = False
+        return ok
 
     def evaluated_motions(self, i: int | None = None) -> set[tuple[bytes, bytes]]:
         """The configuration pairs whose motions were really evaluated (cache keys,
@@ -504,7 +536,7 @@ class Evaluator:
         checker = self._motion_checker(((i, k), False))
         q0, q1 = np.concatenate([qi0, qk0]), np.concatenate([qi1, qk1])
         if self.screening_active:
-            ok = self._timed_motion(checker.sampled, q0, q1)
+            ok = self._samples_free(((i, k), False), q0, q1)
             if ok:
                 self._screened_pairs[key] = True
             else:
@@ -518,6 +550,25 @@ class Evaluator:
             ok = self._timed_motion(checker, q0, q1)
         if self.cache_enabled or screened is not None:
             self._pair_cache[key] = ok
+        return ok
+
+    def pair_samples_free(self, i: int, qi0: np.ndarray, qi1: np.ndarray, k: int,
+                          qk0: np.ndarray, qk1: np.ndarray, spacing: float | None = None) -> bool:
+        """:meth:`samples_free` for arms i and k moving simultaneously over one step:
+        no sample on their common grid, at most ``spacing`` apart, has them touch."""
+        if not self.arms_can_touch(i, k):
+            return True
+        if i > k:
+            i, qi0, qi1, k, qk0, qk1 = k, qk0, qk1, i, qi0, qi1
+        key = (i, k, _key(qi0), _key(qi1), _key(qk0), _key(qk1))
+        hit = self._pair_cache.get(key)
+        if hit is not None:
+            self.counters.pair_cache_hits += 1
+            return hit
+        ok = self._samples_free(((i, k), False), np.concatenate([qi0, qk0]),
+                                np.concatenate([qi1, qk1]), spacing)
+        if not ok and self.certified:
+            self._pair_cache[key] = False
         return ok
 
     def pair_config_valid(self, i: int, qi: np.ndarray, k: int, qk: np.ndarray) -> bool:

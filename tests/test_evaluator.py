@@ -144,3 +144,34 @@ def test_cache_switch(two_panda_world):
     ev.motion_valid(0, q0, q1)
     ev.motion_valid(0, q0, q1)
     assert ev.counters.edge_evaluations == 2 and ev.counters.cache_hits == 0
+
+
+def test_samples_free_is_the_sampled_motion_check(two_panda_world, panda):
+    """``samples_free`` / ``pair_samples_free`` at the resolution answer exactly as the
+    sampled evaluator's motion checks; coarser, a refusal is a real collision, and a
+    certified evaluator keeps it as the motion's answer."""
+    rng = np.random.default_rng(11)
+    home = np.array([1.57, -0.3, 0.0, -2.2, 0.0, 2.0, 0.8])
+    reach = np.array([0.0, 1.2, 0.0, -0.3, 0.0, 1.5, 0.8])
+    sampled = Evaluator(two_panda_world, cache=False, pair_filter=False)
+    certified = Evaluator(two_panda_world, certified=True)
+    seen, coarse_refusals = set(), 0
+    for _ in range(40):
+        q0 = home + rng.uniform(-0.5, 0.5, 7)
+        q1 = reach + rng.uniform(-0.5, 0.5, 7)
+        p0, p1 = home + rng.uniform(-0.5, 0.5, 7), reach + rng.uniform(-0.5, 0.5, 7)
+        for i in (0, 1):
+            free = sampled.samples_free(i, q0, q1)
+            assert free == sampled.motion_valid(i, q0, q1)
+            seen.add(free)
+        apart = sampled.pair_samples_free(0, q0, q1, 1, p0, p1)
+        assert apart == sampled.arms_apart(0, q0, q1, 1, p0, p1)
+        assert apart == sampled.pair_samples_free(1, p0, p1, 0, q0, q1)  # either order
+        seen.add(apart)
+        if not certified.samples_free(0, q0, q1, spacing=0.4):
+            coarse_refusals += 1
+            assert not sampled.motion_valid(0, q0, q1)
+            evaluations = certified.counters.edge_evaluations
+            assert certified.motion_valid(0, q0, q1) is False  # kept, not checked again
+            assert certified.counters.edge_evaluations == evaluations
+    assert seen == {True, False} and coarse_refusals > 0
