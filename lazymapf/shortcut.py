@@ -69,7 +69,6 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from .evaluator import Evaluator
-from .interpolation import motion_samples
 from .metric import path_length, same_direction
 from .result import Stats
 
@@ -187,6 +186,7 @@ class Shortcutter:
                       if evaluator.arms_can_touch(i, j)]
         self.known_motion: set[tuple] = set()
         self.known_pair: set[tuple] = set()
+        self.coarse_free: set[tuple] = set()  # motions whose coarse samples are free
         self._learn(self.paths, 0, len(self.paths[0]) - 1)
         self.shortcuts = 0
         self.attempts = 0
@@ -243,27 +243,33 @@ class Shortcutter:
 
     def _collides_somewhere(self, P: list[np.ndarray], lo: int, motions: list,
                             pairs: list) -> bool:
-        """A sample of a new motion collides: configurations ``screen_factor`` times
-        farther apart than the resolution, each arm's motions (self, obstacles),
-        then each arm pair's, middle first.
+        """A sample of a new motion collides: samples ``screen_factor`` times farther
+        apart than the resolution (:meth:`lazymapf.evaluator.Evaluator.samples_free`),
+        each arm's motions (self, obstacles) first, then each arm pair's.
 
         A sound refusal under either checker: the samples lie on the motions,
         and the certified geometry contains the URDF geometry.
         """
         spacing = self.settings.screen_factor * self.ev.resolution
+        # a motion's coarse samples found free are not sampled again (candidates after a
+        # kept cut repeat most of their motions); a collision the evaluator keeps
         for i, a, b in motions:
-            for q in motion_samples(P[i][lo + a], P[i][lo + b], spacing):
-                self._check_time()
-                if not self.ev.config_valid(i, q):
-                    return True
+            key = (i, _key(P[i][lo + a]), _key(P[i][lo + b]))
+            if key in self.coarse_free:
+                continue
+            self._check_time()
+            if not self.ev.samples_free(i, P[i][lo + a], P[i][lo + b], spacing):
+                return True
+            self.coarse_free.add(key)
         for i, j, a, b in pairs:
-            di = len(P[i][0])
-            both = motion_samples(np.concatenate([P[i][lo + a], P[j][lo + a]]),
-                                  np.concatenate([P[i][lo + b], P[j][lo + b]]), spacing)
-            for q in both:
-                self._check_time()
-                if not self.ev.pair_config_valid(i, q[:di], j, q[di:]):
-                    return True
+            key = (i, j) + tuple(_key(P[x][lo + y]) for x in (i, j) for y in (a, b))
+            if key in self.coarse_free:
+                continue
+            self._check_time()
+            if not self.ev.pair_samples_free(i, P[i][lo + a], P[i][lo + b],
+                                             j, P[j][lo + a], P[j][lo + b], spacing):
+                return True
+            self.coarse_free.add(key)
         return False
 
     def _all_valid(self, P: list[np.ndarray], lo: int, motions: list, pairs: list) -> bool:
@@ -335,11 +341,19 @@ class Shortcutter:
     # -- candidates ----------------------------------------------------------
     # A candidate is (paths, lo, hi, gain): the whole new plan, the steps lo..hi-1 that
     # hold new motions, and how much shorter it is. Building one checks nothing.
-    def arms_candidate(self, arms: Sequence[int], t0: float, t1: float, progress: bool):
-        """Arms ``arms`` straight from instant t0 to t1; the others keep their motions."""
+    def arms_candidate(self, arms: Sequence[int], t0: float, t1: float, progress: bool,
+                       joint: int | None = None):
+        """Arms ``arms`` straight from instant t0 to t1; the others keep their motions.
+
+        ``joint``: only that joint of each arm moves straight (a partial shortcut; the
+        arm's other joints keep their motions). Under the L1 metric an arm's length
+        is the sum of its joints' travels, so straightening the one joint that goes
+        back and forth gains as much as straightening the arm, with a smaller change.
+        """
         P, a, b, ins0, ins1 = self._with_instants(t0, t1)
         if b - a < 2:
             return None  # no grid point inside the window to move
+        cols = slice(None) if joint is None else slice(joint, joint + 1)
         gain = 0.0
         for i in arms:
             seg = P[i][a:b + 1]
@@ -351,10 +365,10 @@ class Shortcutter:
                 frac = np.concatenate([[0.0], np.cumsum(lengths) / total])
             else:
                 frac = np.linspace(0.0, 1.0, b - a + 1)
-            line = P[i][a] + frac[1:-1, None] * (P[i][b] - P[i][a])
-            if not np.array_equal(line, seg[1:-1]):
+            line = seg[0, cols] + frac[1:-1, None] * (seg[-1, cols] - seg[0, cols])
+            if not np.array_equal(line, seg[1:-1, cols]):
                 P[i] = P[i].copy()
-                P[i][a + 1:b] = line
+                P[i][a + 1:b, cols] = line
                 gain += total - path_length(P[i][a:b + 1])
         return P, a - (1 if ins0 else 0), b + (1 if ins1 else 0), gain
 
@@ -415,14 +429,16 @@ class Shortcutter:
         """Per arm: how much longer its path is than its straight line."""
         return np.array([path_length(p) - float(np.abs(p[-1] - p[0]).sum()) for p in self.paths])
 
-    def ranked(self) -> list[tuple[float, int, int, int, int]]:
-        """Whole-step window candidates, largest gain first: (gain, kind, arm, a, b).
+    def ranked(self) -> list[tuple[float, int, int, int, int, int]]:
+        """Whole-step window candidates, largest gain first: (gain, kind, arm, joint, a, b).
 
-        kind 0: all arms straight over steps a..b (arm -1); kind 1: arm
-        ``arm`` alone (its window must hold a grid point). Only minimal
-        windows: moving either end inwards by one grid point loses gain, so
-        a window never holds steps along which the candidate changes
-        nothing (they would only cost checks). Computing them checks nothing.
+        kind 0: all arms straight over steps a..b (arm and joint -1); kind 1:
+        arm ``arm`` alone (joint -1); kind 2: joint ``joint`` of arm ``arm``
+        alone (the arm's other joints keep their motions). An arm's window must
+        hold a grid point. Only minimal windows: moving either end inwards by one
+        grid point loses gain, so a window never holds steps along which the
+        candidate changes nothing (they would only cost checks). Computing them
+        checks nothing.
         """
         P = self.paths
         K = len(P[0])
@@ -434,44 +450,54 @@ class Shortcutter:
             ok[:, 1:] &= g[:, 1:] > g[:, :-1] + eps
             return ok
 
-        out: list[tuple[float, int, int, int, int]] = []
+        out: list[tuple[float, int, int, int, int, int]] = []
         comp = np.zeros((K, K))
         for i, p in enumerate(P):
-            cum = np.concatenate([[0.0], np.cumsum(np.abs(np.diff(p, axis=0)).sum(axis=1))])
-            # gain[a, b]: length over steps a..b minus the straight line's
-            g = cum[None, :] - cum[:, None] - np.abs(p[:, None, :] - p[None, :, :]).sum(axis=2)
+            cum = np.concatenate([np.zeros((1, p.shape[1])), np.cumsum(np.abs(np.diff(p, axis=0)), axis=0)])
+            # per joint, gj[a, b, j]: its travel over steps a..b minus the straight line's
+            # (L1: the arm's gain is the sum over its joints)
+            gj = cum[None, :, :] - cum[:, None, :] - np.abs(p[:, None, :] - p[None, :, :])
+            g = gj.sum(axis=2)
             comp += g
             a, b = np.nonzero(np.triu(minimal(g), 2))
-            out += [(float(g[x, y]), 1, i, int(x), int(y)) for x, y in zip(a, b)]
+            out += [(float(g[x, y]), 1, i, -1, int(x), int(y)) for x, y in zip(a, b)]
+            for j in range(p.shape[1]):
+                a, b = np.nonzero(np.triu(minimal(gj[:, :, j]), 2))
+                out += [(float(gj[x, y, j]), 2, i, j, int(x), int(y)) for x, y in zip(a, b)]
         a, b = np.nonzero(minimal(comp))
-        out += [(float(comp[x, y]), 0, -1, int(x), int(y)) for x, y in zip(a, b)]
-        out.sort(key=lambda c: (-c[0], c[1], c[2], c[3], c[4]))
+        out += [(float(comp[x, y]), 0, -1, -1, int(x), int(y)) for x, y in zip(a, b)]
+        out.sort(key=lambda c: (-c[0], c[1], c[2], c[3], c[4], c[5]))
         return out
+
+    def window_candidate(self, kind: int, arm: int, joint: int, a: int, b: int, progress: bool):
+        """The candidate of a :meth:`ranked` window (nothing checked yet)."""
+        if kind == 0:
+            return self.composite_candidate(float(a), float(b))
+        return self.arms_candidate([arm], float(a), float(b), progress, None if kind == 1 else joint)
 
     def greedy(self) -> None:
         """Whole-step windows, the largest gain first, until none left gains ``min_progress``.
 
         A refused candidate is not asked again while the plan over its
-        window is unchanged; one arm's cut tries progress-preserving spacing
-        first, then uniform.
+        window is unchanged; one arm's (or joint's) cut tries progress-preserving
+        spacing first, then uniform.
         """
         s = self.settings
         refused: set[tuple] = set()
         while self.attempts < s.max_attempts and not self._close_enough():
             need = s.min_progress * self.cost
             kept = False
-            for gain, kind, i, a, b in self.ranked():
+            for gain, kind, i, j, a, b in self.ranked():
                 if gain <= need:
                     break
                 window = b"".join(p[a:b + 1].tobytes() for p in self.paths)
                 for progress in ((False,) if kind == 0 else (True, False)):
-                    key = (kind, i, progress, a, b, window)
+                    key = (kind, i, j, progress, a, b, window)
                     if key in refused:
                         continue
                     self._check_time()
-                    cand = (self.composite_candidate(float(a), float(b)) if kind == 0 else
-                            self.arms_candidate([i], float(a), float(b), progress))
-                    kept = self.attempt(cand, min_gain=need)
+                    kept = self.attempt(self.window_candidate(kind, i, j, a, b, progress),
+                                        min_gain=need)
                     if kept:
                         break
                     refused.add(key)

@@ -197,20 +197,25 @@ def test_ranked_windows_are_minimal_and_gain_what_they_say(workcell, panda_roadm
     gains = [c[0] for c in ranked]
     assert gains == sorted(gains, reverse=True)
 
-    def gain(kind, i, a, b):
-        cand = (sc.composite_candidate(float(a), float(b)) if kind == 0 else
-                sc.arms_candidate([i], float(a), float(b), progress=False))
-        return cand[3]
+    def gain(kind, i, j, a, b):
+        return sc.window_candidate(kind, i, j, a, b, progress=False)[3]
 
     K = len(sc.paths[0])
-    for g, kind, i, a, b in ranked:
+    assert {c[1] for c in ranked} == {0, 1, 2}, "composite, one-arm and one-joint windows"
+    for g, kind, i, j, a, b in ranked:
         assert 0 <= a < b <= K - 1 and (kind == 0 or b - a >= 2)
+        assert (j >= 0) == (kind == 2) and (i >= 0) == (kind > 0)
         # the gain is the candidate's own, computed without building it
-        assert g == pytest.approx(gain(kind, i, a, b), rel=1e-9, abs=1e-9)
+        assert g == pytest.approx(gain(kind, i, j, a, b), rel=1e-9, abs=1e-9)
         # minimal: moving an end inwards loses gain
         for a2, b2 in ((a + 1, b), (a, b - 1)):
             if b2 - a2 >= (1 if kind == 0 else 2):
-                assert gain(kind, i, a2, b2) < g - 1e-12
+                assert gain(kind, i, j, a2, b2) < g - 1e-12
+        if kind == 2:  # one joint straight: the arm's other joints keep their motions
+            P = sc.window_candidate(kind, i, j, a, b, progress=True)[0]
+            others = [c for c in range(P[i].shape[1]) if c != j]
+            np.testing.assert_array_equal(P[i][:, others], sc.paths[i][:, others])
+            assert not np.array_equal(P[i][:, j], sc.paths[i][:, j])
     # ranking changed nothing
     for p, q in zip(sc.paths, plan.paths):
         np.testing.assert_array_equal(p, q)
@@ -269,12 +274,10 @@ def test_sampled_refusals_are_real_collisions(workcell, panda_roadmap):
     K = len(sc.paths[0])
     assert not sc._collides_somewhere(sc.paths, 0, *stepwise(0, K - 1))
     refused = 0
-    for _, kind, i, a, b in sc.ranked()[:40]:
+    for _, kind, i, j, a, b in sc.ranked()[:40]:
         if refused == 3:
             break
-        cand = (sc.composite_candidate(float(a), float(b)) if kind == 0 else
-                sc.arms_candidate([i], float(a), float(b), progress=False))
-        P, lo, hi, _ = cand
+        P, lo, hi, _ = sc.window_candidate(kind, i, j, a, b, progress=False)
         if sc._collides_somewhere(P, lo, *stepwise(lo, hi)):
             refused += 1
             window = [p[lo:hi + 1] for p in P]
