@@ -14,6 +14,12 @@ evaluator accepts:
   arm is put on its new line at those grid points is either *progress
   preserving* (the fraction of its old path done by then, so it waits where
   it waited before and coordination is kept) or uniform;
+* **one joint of one arm** over a window (a partial shortcut): only that
+  joint goes straight, the arm's other joints keep their motions. The L1
+  length of an arm is the sum of its joints' travels, so a joint that goes
+  back and forth gains alone what straightening the whole arm would gain
+  from it, with a smaller change of the motion (an arm whose straight line
+  hits an obstacle can often still straighten its wrist);
 * **all arms at once**: the window is replaced by one straight composite
   motion, re-discretised into steps no longer (max-norm) than the longest
   step of the input plan. This is the kind that removes waits: whoever
@@ -29,8 +35,8 @@ certificate covers every part of it). Motions of the current plan are valid
 by construction and are not asked again.
 
 Order of work: the biggest cuts first. A greedy pass ranks every window
-of whole steps by what it would gain (for all arms at once and for each arm
-alone; only minimal windows, see :meth:`Shortcutter.ranked`; ranking checks
+of whole steps by what it would gain (for all arms at once, for each arm
+alone and for each joint of each arm alone; only minimal windows, see :meth:`Shortcutter.ranked`; ranking checks
 nothing) and checks the best one not yet refused, re-ranking after every
 kept cut, until no window left gains ``min_progress`` of the cost. Then
 random windows between any two instants refine it, the arm drawn in
