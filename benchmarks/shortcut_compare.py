@@ -7,7 +7,9 @@ of the limit left), RRT-Connect (raw, then the same shortcutter and timing)
 and RRT-Connect with OMPL's simplifier (``simplify``), each through the
 facade with its defaults (certified, resolution 0.05, N = 10000, 15 s) and a
 fresh evaluator per run; the post-processing is the facade's own
-(:func:`lazymapf.postprocess.finish_plan`). Writes one CSV row per run and
+(:func:`lazymapf.postprocess.finish_plan`). Every shortcut path is re-checked
+independently (:func:`lazymapf.validate.dense_contacts` at 4x the resolution;
+the ``contacts`` column, summed in the table). Writes one CSV row per run and
 prints per-set means and ratios.
 
     .venv/bin/python benchmarks/shortcut_compare.py --queries 5 --out DIR
@@ -32,10 +34,11 @@ from lazymapf.bench.suite import SceneSpec
 from lazymapf.postprocess import finish_plan
 from lazymapf.scene import load_scene
 from lazymapf.session import Session
+from lazymapf.validate import dense_contacts
 
 HERE = Path(__file__).parent
 FIELDS = ["set", "query", "planner", "status", "search_s", "raw_cost", "cost", "shortcut_s",
-          "shortcuts", "raw_duration_s", "duration_s"]
+          "shortcuts", "raw_duration_s", "duration_s", "contacts"]
 
 
 def scene_sets(queries: int):
@@ -69,7 +72,10 @@ def run(session: Session, planner: str, time_limit: float, n: int | None, simpli
                            session.evaluator(settings),
                            settings.replace(shortcut=True, **post_settings))
         row.update(cost=done.cost, shortcut_s=done.shortcut["shortcut_time_s"],
-                   shortcuts=done.shortcut["shortcuts"], duration_s=done.trajectory.duration_s)
+                   shortcuts=done.shortcut["shortcuts"], duration_s=done.trajectory.duration_s,
+                   # the independent dense re-check of the shortcut path, at 4x the resolution
+                   contacts=len(dense_contacts(session.world, done.paths, settings.resolution,
+                                               factor=4)))
     return row
 
 
@@ -115,8 +121,8 @@ def summarize(rows: list[dict]) -> None:
     """Per set and planner, over the queries every planner solved: means and ratios."""
     sets = dict.fromkeys(r["set"] for r in rows)
     print("| set | planner | solved | search s | raw cost | cost | cost/raw | shortcut s | "
-          "shortcut/search | raw duration s | duration s |")
-    print("|---|---|---|---|---|---|---|---|---|---|---|")
+          "shortcut/search | raw duration s | duration s | contacts |")
+    print("|---|---|---|---|---|---|---|---|---|---|---|---|")
     for s in sets:
         mine = [r for r in rows if r["set"] == s]
         queries = sorted({r["query"] for r in mine})
@@ -125,7 +131,7 @@ def summarize(rows: list[dict]) -> None:
             rs = [r for r in mine if r["planner"] == planner and r["query"] in both]
             solved = sum(r["status"] == "solved" for r in mine if r["planner"] == planner)
             if not rs:
-                print(f"| {s} | {planner} | {solved}/{len(queries)} | | | | | | | | |")
+                print(f"| {s} | {planner} | {solved}/{len(queries)} | | | | | | | | | |")
                 continue
 
             def mean(k):
@@ -135,7 +141,8 @@ def summarize(rows: list[dict]) -> None:
             print(f"| {s} | {planner} | {solved}/{len(queries)} | {mean('search_s'):.2f} | "
                   f"{mean('raw_cost'):.1f} | {mean('cost'):.1f} | {mean('cost') / mean('raw_cost'):.2f} | "
                   f"{mean('shortcut_s'):.2f} | {mean('shortcut_s') / mean('search_s'):.2f} | "
-                  f"{mean('raw_duration_s'):.2f} | {mean('duration_s'):.2f} |")
+                  f"{mean('raw_duration_s'):.2f} | {mean('duration_s'):.2f} | "
+                  f"{sum(int(r['contacts']) for r in rs if r.get('contacts') not in (None, ''))} |")
 
 
 if __name__ == "__main__":
