@@ -46,18 +46,28 @@ phase stops when ``patience`` candidates in a row brought nothing, when the
 plan is within ``tolerance`` of its lower bound (every arm straight), after
 ``max_attempts`` candidates, or at its share of the time bound. With a
 certified evaluator a candidate is refused at the cheapest tier that can:
-coarse samples of its new motions first, then every new motion's samples
-(:meth:`lazymapf.evaluator.Evaluator.screening`), and only a candidate whose samples are all
-free is certified. Most candidates are refused, and a sampled collision is
-a certified collision, so refusals cost no certificates. Then steps in which no arm moves are dropped, a
-corner pass straightens the composite path across single corners where it
-can (the timed trajectory stops at every corner), and runs of steps along one straight composite line are
-re-spaced evenly, no longer than the input's longest step.
+coarse samples of its new motions first
+(:meth:`lazymapf.evaluator.Evaluator.samples_free`), then every new motion's
+samples (:meth:`lazymapf.evaluator.Evaluator.screening`). Most candidates are
+refused, and a sampled collision is a certified collision, so refusals cost
+no certificates. A candidate whose samples are all free is kept, and
+certification is deferred, as the planners defer it to their answer: only
+the plan left after the cuts is certified (:meth:`Shortcutter.certify`; most
+kept cuts are cut again later, and certifying a motion near an obstacle
+costs tens of ms). A motion that is free on its samples but has no
+certificate (rare) refutes the plan: the evaluator keeps it as a collision
+and the schedule runs again from the input (``_RESTARTS`` times at most),
+now refusing it. Then steps in which no arm moves are dropped, a corner
+pass straightens the composite path across single corners where it can
+(the timed trajectory stops at every corner), and runs of steps along one
+straight composite line are re-spaced evenly, no longer than the input's
+longest step; what they change is certified again.
 
 Guarantees: start and goal are kept bit for bit; a candidate is kept only if
 it is shorter (the corner pass: not longer, by the triangle inequality), so
-the cost never grows; the plan stays valid after every kept candidate, so
-stopping anywhere (deadline) leaves a valid plan; one seed gives one answer
+the cost never grows; the plan stays valid (deferred: on its samples) after every kept candidate, so
+stopping anywhere (deadline) leaves a valid plan (deferred: the last certified
+one, the input if the first certification is cut short); one seed gives one answer
 (a ``numpy`` Generator draws every random choice; only a deadline cut can
 end a run early). Time: the caller's bound (the facade: no more than the
 planning took, and no more than ``shortcut_share`` of the time limit, see
@@ -81,6 +91,7 @@ from .result import Stats
 __all__ = ["ShortcutResult", "ShortcutSettings", "Shortcutter", "plan_cost", "shortcut"]
 
 _EPS_T = 1e-9  # instants closer than this to a grid point are that grid point
+_RESTARTS = 2  # deferred certification refuted: runs of the schedule again, at most
 
 
 @dataclass(frozen=True)
@@ -103,6 +114,9 @@ class ShortcutSettings:
     ``screen_factor``: with a certified evaluator, a candidate's new motions
     are first sampled this many times coarser than the resolution; a
     colliding sample refuses it before any certificate.
+    ``defer``: with a certified evaluator, keep candidates on their samples
+    and certify only the plan that is left (:meth:`Shortcutter.certify`),
+    as the planners defer certification to their answer.
     """
 
     patience: int | None = None
@@ -114,6 +128,7 @@ class ShortcutSettings:
     tolerance: float = 0.005
     min_progress: float = 0.002
     screen_factor: float = 8.0
+    defer: bool = True
 
     def patience_for(self, num_arms: int) -> int:
         return int(self.patience) if self.patience is not None else 12 + 4 * num_arms
@@ -126,8 +141,9 @@ class ShortcutResult:
     ``paths`` are the new synchronized waypoints (same start and goal);
     ``stats`` the evaluator's work while shortcutting (edge evaluations,
     pair checks, cache hits); ``stopped`` why it ended: ``converged``
-    (patience ran out), ``attempts``, ``deadline`` or ``nothing`` (no
-    motion to shorten).
+    (patience ran out), ``attempts``, ``deadline``, ``nothing`` (no
+    motion to shorten) or ``refuted`` (deferred certification refuted every
+    run: the input is returned).
     """
 
     paths: list[np.ndarray]
@@ -194,46 +210,67 @@ class Shortcutter:
         self.known_pair: set[tuple] = set()
         self.coarse_free: set[tuple] = set()  # motions whose coarse samples are free
         self._learn(self.paths, 0, len(self.paths[0]) - 1)
+        # deferred: kept candidates are valid on their samples; the input's motions and
+        # those certify() passed are certified
+        self.defer = bool(evaluator.certified and settings.defer)
+        self.input = [p.copy() for p in self.paths]
+        self.certified_motion, self.certified_pair = set(self.known_motion), set(self.known_pair)
+        self.refuted = False  # certify() found a screened motion that is not certified
         self.shortcuts = 0
         self.attempts = 0
         self.lower_bound = sum(float(np.abs(p[-1] - p[0]).sum()) for p in self.paths)
         self.cost = plan_cost(self.paths)
 
     # -- validity ------------------------------------------------------------
-    def _learn(self, P: list[np.ndarray], lo: int, hi: int) -> None:
+    def _learn(self, P: list[np.ndarray], lo: int, hi: int, motion: set | None = None,
+               pair: set | None = None) -> None:
         """Record the motions of steps lo..hi-1 of P as valid (P is the current plan)."""
+        motion = self.known_motion if motion is None else motion
+        pair = self.known_pair if pair is None else pair
         for k in range(lo, hi):
             keys = [(_key(p[k]), _key(p[k + 1])) for p in P]
             for i in range(self.n):
-                self.known_motion.add((i,) + keys[i])
+                motion.add((i,) + keys[i])
             for i, j in self.pairs:
-                self.known_pair.add((i, j) + keys[i] + keys[j])
+                pair.add((i, j) + keys[i] + keys[j])
 
     def _check_time(self) -> None:
         if time.perf_counter() >= self.deadline:
             raise _OutOfTime
 
+    def _new_motions(self, P: list[np.ndarray], lo: int, hi: int, motion: set, pair: set,
+                     merge: bool) -> tuple[list, list]:
+        """The motions of steps lo..hi-1 of P not in ``motion`` / ``pair``: (arm, a, b) and
+        (i, j, a, b) over steps lo+a .. lo+b; ``merge``: runs of steps along one line
+        that hold a new step as one motion (a certificate holds for every part of the
+        motion it covers), else every new step alone."""
+        span = range(hi - lo)
+        keys = [[(_key(p[k]), _key(p[k + 1])) for k in range(lo, hi)] for p in P]
+        steps = [np.diff(p[lo:hi + 1], axis=0) for p in P]
+        motions = []
+        for i in range(self.n):
+            new = [(i,) + keys[i][s] not in motion for s in span]
+            if any(new):
+                motions += [(i, a, b) for a, b in self._runs(steps[i], new, merge)]
+        pairs = []
+        for i, j in self.pairs:
+            new = [(i, j) + keys[i][s] + keys[j][s] not in pair for s in span]
+            if any(new):
+                pairs += [(i, j, a, b) for a, b in
+                          self._runs(np.hstack([steps[i], steps[j]]), new, merge)]
+        return motions, pairs
+
     def _valid(self, P: list[np.ndarray], lo: int, hi: int) -> bool:
         """Steps lo..hi-1 of P are valid: every arm's motion, then every arm pair.
 
         Motions of the current plan are not asked again. With a certified
-        evaluator, consecutive steps along one straight line (an arm's new
-        line, or two arms' simultaneous lines) are checked as one motion: a
-        certificate holds for every part of the motion it covers.
+        evaluator, coarse samples first, then every new motion's samples
+        (:meth:`lazymapf.evaluator.Evaluator.screening`); then each new motion
+        is certified, or (``defer``) left to :meth:`certify`, which certifies
+        the plan that is left.
         """
-        span = range(hi - lo)
-        keys = [[(_key(p[k]), _key(p[k + 1])) for k in range(lo, hi)] for p in P]
-        steps = [np.diff(p[lo:hi + 1], axis=0) for p in P]
-        motions = []  # (arm, a, b): arm's motion over steps lo+a .. lo+b
-        for i in range(self.n):
-            new = [(i,) + keys[i][s] not in self.known_motion for s in span]
-            if any(new):
-                motions += [(i, a, b) for a, b in self._runs(steps[i], new)]
-        pairs = []  # (i, j, a, b)
-        for i, j in self.pairs:
-            new = [(i, j) + keys[i][s] + keys[j][s] not in self.known_pair for s in span]
-            if any(new):
-                pairs += [(i, j, a, b) for a, b in self._runs(np.hstack([steps[i], steps[j]]), new)]
+        motions, pairs = self._new_motions(P, lo, hi, self.known_motion, self.known_pair,
+                                           merge=self.ev.certified and not self.defer)
         if not (motions or pairs):
             return True
         # Certified: a few samples of the new plan first, then every new motion's
@@ -245,7 +282,43 @@ class Shortcutter:
             with self.ev.screening():
                 if not self._all_valid(P, lo, motions, pairs):
                     return False
+            if self.defer:
+                return True
         return self._all_valid(P, lo, motions, pairs)
+
+    def certify(self) -> str:
+        """Certify the current plan's motions not yet certified (``defer``): ``ok``,
+        ``refuted`` (a motion valid on its samples has no certificate; the evaluator
+        keeps it as a collision, so screening refuses it from now on) or ``deadline``.
+
+        Runs of steps along one line are certified as one motion, and step by
+        step when that fails. Nothing to do without ``defer``.
+        """
+        if not self.defer:
+            return "ok"
+        P, K = self.paths, len(self.paths[0])
+        motions, pairs = self._new_motions(P, 0, K - 1, self.certified_motion, self.certified_pair,
+                                           merge=True)
+        ev = self.ev
+        try:
+            for i, a, b in motions:
+                self._check_time()
+                if not ev.motion_valid(i, P[i][a], P[i][b]) and not (
+                        b - a > 1 and all(ev.motion_valid(i, P[i][s], P[i][s + 1])
+                                          for s in range(a, b))):
+                    self.refuted = True
+                    return "refuted"
+            for i, j, a, b in pairs:
+                self._check_time()
+                if not ev.arms_apart(i, P[i][a], P[i][b], j, P[j][a], P[j][b]) and not (
+                        b - a > 1 and all(ev.arms_apart(i, P[i][s], P[i][s + 1], j, P[j][s], P[j][s + 1])
+                                          for s in range(a, b))):
+                    self.refuted = True
+                    return "refuted"
+        except _OutOfTime:
+            return "deadline"
+        self._learn(P, 0, K - 1, self.certified_motion, self.certified_pair)
+        return "ok"
 
     def _collides_somewhere(self, P: list[np.ndarray], lo: int, motions: list,
                             pairs: list) -> bool:
@@ -290,10 +363,10 @@ class Shortcutter:
                 return False
         return True
 
-    def _runs(self, steps: np.ndarray, new: list[bool]) -> list[tuple[int, int]]:
-        """Step ranges [a, b) to check: each new step alone, or (certified) maximal runs of
+    def _runs(self, steps: np.ndarray, new: list[bool], merge: bool) -> list[tuple[int, int]]:
+        """Step ranges [a, b) to check: each new step alone, or (``merge``) maximal runs of
         steps along one line that contain a new step."""
-        if not self.ev.certified:
+        if not merge:
             return [(s, s + 1) for s, fresh in enumerate(new) if fresh]
         cuts = [0] + [s + 1 for s in np.flatnonzero(~_along(steps))] + [len(new)]
         return [(a, b) for a, b in zip(cuts[:-1], cuts[1:]) if any(new[a:b])]
@@ -541,6 +614,32 @@ class Shortcutter:
         except _OutOfTime:
             return "deadline"
 
+    def shorten(self, end: float) -> str:
+        """The whole schedule: the cuts (until ``self.deadline``), dropping waits, the
+        corner pass and re-spacing (until ``end``), certified (``defer``) twice: after
+        the cuts, and after the corners and re-spacing. Returns why it stopped; the plan
+        left is valid whatever happens: a certification that is refuted or cut short
+        leaves the last certified plan (the input, after the cuts; ``refuted`` then
+        asks for a restart)."""
+        stopped = self.run()
+        self.deadline = end
+        if stopped == "nothing":
+            return stopped
+        self.drop_waits()
+        checked = self.certify()
+        if checked != "ok":
+            self.paths = [p.copy() for p in self.input]
+            return checked
+        kept = self.paths
+        if not self.pull_corners():
+            stopped = "deadline"
+        self.respace()
+        checked = self.certify()
+        if checked != "ok":
+            self.paths = kept
+            return "deadline" if checked == "deadline" else stopped
+        return stopped
+
     def pull_corners(self) -> bool:
         """One sweep that straightens the composite path across single corners (False: cut
         short by the deadline).
@@ -652,14 +751,15 @@ def shortcut(paths: Sequence[np.ndarray], evaluator: Evaluator, *, deadline: flo
     raw_cost = plan_cost(paths)
     # the random cuts leave corner_share of the time to the corner pass
     cuts_end = end if math.isinf(end) else t_start + (1.0 - settings.corner_share) * (end - t_start)
-    sc = Shortcutter(paths, evaluator, cuts_end, np.random.default_rng(seed), settings)
-    stopped = sc.run()
-    sc.deadline = end
-    if stopped != "nothing":
-        sc.drop_waits()
-        if not sc.pull_corners():
-            stopped = "deadline"
-        sc.respace()
+    shortcuts = attempts = 0
+    for _ in range(1 + _RESTARTS):
+        # a restart (deferred certification refuted a motion) runs the same schedule again:
+        # the evaluator now refuses that motion, so it is not taken again
+        sc = Shortcutter(paths, evaluator, cuts_end, np.random.default_rng(seed), settings)
+        stopped = sc.shorten(end)
+        shortcuts, attempts = shortcuts + sc.shortcuts, attempts + sc.attempts
+        if stopped != "refuted":
+            break
     out = sc.paths
     cost = plan_cost(out)
     if cost > raw_cost:  # float round-off on a plan it could not shorten
@@ -669,4 +769,4 @@ def shortcut(paths: Sequence[np.ndarray], evaluator: Evaluator, *, deadline: flo
     stats = evaluator.stats().minus(before)
     elapsed = time.perf_counter() - t_start
     stats.time_s = elapsed
-    return ShortcutResult(out, raw_cost, cost, sc.shortcuts, sc.attempts, elapsed, stats, stopped)
+    return ShortcutResult(out, raw_cost, cost, shortcuts, attempts, elapsed, stats, stopped)

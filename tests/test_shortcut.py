@@ -283,3 +283,47 @@ def test_sampled_refusals_are_real_collisions(workcell, panda_roadmap):
             window = [p[lo:hi + 1] for p in P]
             assert dense_contacts(workcell.world, window, ev.resolution, factor=4)
     assert refused > 0  # the big straight cuts of a work cell hit something
+
+
+# ---------------------------------------------------------------- deferred certification
+def _all_certified(world, paths) -> bool:
+    """Every step of the plan certified by a fresh certified evaluator: each arm's
+    motion and each arm pair's simultaneous motions."""
+    ev = Evaluator(world, certified=True)
+    n, K = len(paths), len(paths[0])
+    return all(ev.motion_valid(i, paths[i][k], paths[i][k + 1]) for i in range(n)
+               for k in range(K - 1)) and all(
+        ev.arms_apart(i, paths[i][k], paths[i][k + 1], j, paths[j][k], paths[j][k + 1])
+        for i in range(n) for j in range(i + 1, n) for k in range(K - 1))
+
+
+def test_deferred_certification_certifies_the_answer(workcell, panda_roadmap):
+    """Candidates are kept on their samples; the plan returned is certified step by
+    step by an evaluator that saw none of it, and it is as short as with a
+    certificate per kept cut."""
+    plan, _ = solve("cbls", workcell.problem, panda_roadmap, certified=True)
+    results = {}
+    for defer in (True, False):
+        ev = Evaluator(workcell.world, certified=True)
+        results[defer] = shortcut(plan.paths, ev, seed=3, settings=ShortcutSettings(defer=defer))
+        assert_good_shortcut(workcell.problem, plan.paths, results[defer], ev.resolution)
+        assert results[defer].shortcuts > 0
+        assert _all_certified(workcell.world, results[defer].paths)
+    assert results[True].cost <= 1.02 * results[False].cost
+
+
+def test_refuted_certification_is_remembered(workcell, panda_roadmap):
+    """A plan whose motions have no certificate is refuted by ``certify`` and the
+    evaluator refuses those motions from then on, screened or not; the input
+    needs no certificate."""
+    plan, ev = solve("cbls", workcell.problem, panda_roadmap, certified=True)
+    sc = _shortcutter(plan.paths, ev)
+    assert sc.defer and sc.certify() == "ok"
+    # every arm straight from start to goal in one step: in this work cell that collides
+    straight = [np.stack([p[0], p[-1]]) for p in plan.paths]
+    assert dense_contacts(workcell.world, straight, ev.resolution, factor=4)
+    sc.paths = straight
+    assert sc.certify() == "refuted" and sc.refuted
+    with ev.screening():
+        assert not sc._valid(straight, 0, 1)
+    assert not sc._valid(straight, 0, 1)
