@@ -100,7 +100,7 @@ class ShortcutSettings:
 
     ``patience``: random candidates in a row without progress (a gain of at
     least ``min_progress`` of the current cost) before it stops (default
-    ``12 + 4 * arms``);
+    ``4 + arms``);
     ``max_attempts``: candidates in all. ``min_gain``: a structured cut
     must shorten the plan by more than this fraction of its cost to be kept
     (each kept cut costs checks and grid points).
@@ -109,8 +109,9 @@ class ShortcutSettings:
     ``composite_share``: share of the random candidates that move all arms
     at once (the rest move one arm); ``draws``: random candidates drawn per
     attempt, of which only the one that gains most is checked.
-    ``corner_share``: share of the time bound kept for the corner pass
-    (:meth:`Shortcutter.pull_corners`), which the cuts may not use.
+    ``corner_share``: share of the time bound kept for certifying the cuts
+    (deferred), the corner pass (:meth:`Shortcutter.pull_corners`) and
+    re-spacing, which the cuts may not use.
     ``screen_factor``: with a certified evaluator, a candidate's new motions
     are first sampled this many times coarser than the resolution; a
     colliding sample refuses it before any certificate.
@@ -126,12 +127,12 @@ class ShortcutSettings:
     draws: int = 1
     corner_share: float = 0.3
     tolerance: float = 0.005
-    min_progress: float = 0.002
+    min_progress: float = 0.005
     screen_factor: float = 8.0
     defer: bool = True
 
     def patience_for(self, num_arms: int) -> int:
-        return int(self.patience) if self.patience is not None else 12 + 4 * num_arms
+        return int(self.patience) if self.patience is not None else 4 + num_arms
 
 
 @dataclass
