@@ -54,10 +54,11 @@ no certificates. A candidate whose samples are all free is kept, and
 certification is deferred, as the planners defer it to their answer: only
 the plan left after the cuts is certified (:meth:`Shortcutter.certify`; most
 kept cuts are cut again later, and certifying a motion near an obstacle
-costs tens of ms). A motion that is free on its samples but has no
+costs tens of ms), at checkpoints: half-way through the cuts' time, after
+the cuts and after the clean-up below. A motion that is free on its samples but has no
 certificate (rare) refutes the plan: the evaluator keeps it as a collision
-and the schedule runs again from the input (``_RESTARTS`` times at most),
-now refusing it. Then steps in which no arm moves are dropped, a corner
+and the plan backs off to the latest one kept before that is still free on
+its samples (:meth:`Shortcutter.checkpoint`). Then steps in which no arm moves are dropped, a corner
 pass straightens the composite path across single corners where it can
 (the timed trajectory stops at every corner), and runs of steps along one
 straight composite line are re-spaced evenly, no longer than the input's
@@ -67,7 +68,7 @@ Guarantees: start and goal are kept bit for bit; a candidate is kept only if
 it is shorter (the corner pass: not longer, by the triangle inequality), so
 the cost never grows; the plan stays valid (deferred: on its samples) after every kept candidate, so
 stopping anywhere (deadline) leaves a valid plan (deferred: the last certified
-one, the input if the first certification is cut short); one seed gives one answer
+one, the input before the first checkpoint); one seed gives one answer
 (a ``numpy`` Generator draws every random choice; only a deadline cut can
 end a run early). Time: the caller's bound (the facade: no more than the
 planning took, and no more than ``shortcut_share`` of the time limit, see
@@ -91,7 +92,6 @@ from .result import Stats
 __all__ = ["ShortcutResult", "ShortcutSettings", "Shortcutter", "plan_cost", "shortcut"]
 
 _EPS_T = 1e-9  # instants closer than this to a grid point are that grid point
-_RESTARTS = 2  # deferred certification refuted: runs of the schedule again, at most
 
 
 @dataclass(frozen=True)
@@ -142,9 +142,8 @@ class ShortcutResult:
     ``paths`` are the new synchronized waypoints (same start and goal);
     ``stats`` the evaluator's work while shortcutting (edge evaluations,
     pair checks, cache hits); ``stopped`` why it ended: ``converged``
-    (patience ran out), ``attempts``, ``deadline``, ``nothing`` (no
-    motion to shorten) or ``refuted`` (deferred certification refuted every
-    run: the input is returned).
+    (patience ran out), ``attempts``, ``deadline`` or ``nothing`` (no
+    motion to shorten).
     """
 
     paths: list[np.ndarray]
@@ -216,7 +215,10 @@ class Shortcutter:
         self.defer = bool(evaluator.certified and settings.defer)
         self.input = [p.copy() for p in self.paths]
         self.certified_motion, self.certified_pair = set(self.known_motion), set(self.known_pair)
-        self.refuted = False  # certify() found a screened motion that is not certified
+        self.refuted = 0  # screened motions that certify() found without a certificate
+        # deferred: the last certified plan, and the plans kept since (to back off to)
+        self.kept = self.input
+        self.history: list[list[np.ndarray]] = []
         self.shortcuts = 0
         self.attempts = 0
         self.lower_bound = sum(float(np.abs(p[-1] - p[0]).sum()) for p in self.paths)
@@ -307,14 +309,14 @@ class Shortcutter:
                 if not ev.motion_valid(i, P[i][a], P[i][b]) and not (
                         b - a > 1 and all(ev.motion_valid(i, P[i][s], P[i][s + 1])
                                           for s in range(a, b))):
-                    self.refuted = True
+                    self.refuted += 1
                     return "refuted"
             for i, j, a, b in pairs:
                 self._check_time()
                 if not ev.arms_apart(i, P[i][a], P[i][b], j, P[j][a], P[j][b]) and not (
                         b - a > 1 and all(ev.arms_apart(i, P[i][s], P[i][s + 1], j, P[j][s], P[j][s + 1])
                                           for s in range(a, b))):
-                    self.refuted = True
+                    self.refuted += 1
                     return "refuted"
         except _OutOfTime:
             return "deadline"
@@ -373,9 +375,14 @@ class Shortcutter:
         return [(a, b) for a, b in zip(cuts[:-1], cuts[1:]) if any(new[a:b])]
 
     def _accept(self, P: list[np.ndarray], lo: int, hi: int) -> None:
-        self.paths = P
+        self._set_plan(P)
         self._learn(P, lo, hi)
         self.shortcuts += 1
+
+    def _set_plan(self, P: list[np.ndarray]) -> None:
+        if self.defer:
+            self.history.append(self.paths)
+        self.paths = P
         self.cost = plan_cost(P)
 
     # -- grid ----------------------------------------------------------------
@@ -617,29 +624,69 @@ class Shortcutter:
 
     def shorten(self, end: float) -> str:
         """The whole schedule: the cuts (until ``self.deadline``), dropping waits, the
-        corner pass and re-spacing (until ``end``), certified (``defer``) twice: after
-        the cuts, and after the corners and re-spacing. Returns why it stopped; the plan
-        left is valid whatever happens: a certification that is refuted or cut short
-        leaves the last certified plan (the input, after the cuts; ``refuted`` then
-        asks for a restart)."""
-        stopped = self.run()
+        corner pass and re-spacing (until ``end``). Returns why it stopped.
+
+        Deferred certification (``defer``) certifies the plan at checkpoints
+        (:meth:`checkpoint`): half-way through the cuts' time (if they are still
+        going), after the cuts, and after the corners and re-spacing. Whatever
+        happens, the plan left is certified: a bound too short to certify the
+        cuts loses the cuts since the last checkpoint, not all of them.
+        """
+        cuts_end = self.deadline
+        stopped = "deadline"
+        if self.defer and not math.isinf(cuts_end):
+            self.deadline = time.perf_counter() + 0.5 * (cuts_end - time.perf_counter())
+            stopped = self.run()
+            self.deadline = cuts_end
+            if stopped == "deadline" and not self.checkpoint():
+                return stopped
+        if stopped == "deadline":
+            stopped = self.run()
         self.deadline = end
         if stopped == "nothing":
             return stopped
         self.drop_waits()
-        checked = self.certify()
-        if checked != "ok":
-            self.paths = [p.copy() for p in self.input]
-            return checked
-        kept = self.paths
+        if not self.checkpoint():
+            return "deadline"
         if not self.pull_corners():
             stopped = "deadline"
         self.respace()
-        checked = self.certify()
-        if checked != "ok":
-            self.paths = kept
-            return "deadline" if checked == "deadline" else stopped
-        return stopped
+        return stopped if self.checkpoint() else "deadline"
+
+    def checkpoint(self) -> bool:
+        """Certify the plan (``defer``; else nothing to do); False: the deadline came
+        first, and the plan is the last certified one.
+
+        A refuted plan (a motion free on its samples has no certificate; the
+        evaluator now keeps it as a collision) backs off to the latest plan kept
+        since the last certified one that is still free on its samples, and
+        certifies that: at worst the last certified plan itself.
+        """
+        while True:
+            checked = self.certify()
+            if checked == "ok":
+                self.kept, self.history = self.paths, []
+                return True
+            if checked == "deadline":
+                self.paths, self.history = self.kept, []
+                return False
+            self.paths = self.kept
+            while self.history:
+                h = self.history.pop()
+                motions, pairs = self._new_motions(h, 0, len(h[0]) - 1, self.certified_motion,
+                                                   self.certified_pair, merge=False)
+                try:
+                    with self.ev.screening():  # answered from what the evaluator knows
+                        if self._all_valid(h, 0, motions, pairs):
+                            self.paths = h
+                            break
+                except _OutOfTime:
+                    self.paths, self.history = self.kept, []
+                    return False
+            # what the cuts take as valid from now on: the certified motions and this plan's
+            self.known_motion, self.known_pair = set(self.certified_motion), set(self.certified_pair)
+            self._learn(self.paths, 0, len(self.paths[0]) - 1)
+            self.cost = plan_cost(self.paths)
 
     def pull_corners(self) -> bool:
         """One sweep that straightens the composite path across single corners (False: cut
@@ -674,7 +721,7 @@ class Shortcutter:
         for k in range(1, len(comp)):
             if np.any(comp[k] != comp[rows[-1]]):
                 rows.append(k)
-        self.paths = [p[rows] for p in self.paths]
+        self._set_plan([p[rows] for p in self.paths])
 
     def respace(self) -> None:
         """Re-space runs of steps along one straight composite line evenly.
@@ -707,7 +754,7 @@ class Shortcutter:
                 k = r
         except _OutOfTime:
             out.append(comp[k + 1:])
-        self.paths = _split_columns(np.concatenate(out, axis=0), dofs)
+        self._set_plan(_split_columns(np.concatenate(out, axis=0), dofs))
 
 
 def _along(steps: np.ndarray, tol: float = 1e-9) -> np.ndarray:
@@ -752,15 +799,8 @@ def shortcut(paths: Sequence[np.ndarray], evaluator: Evaluator, *, deadline: flo
     raw_cost = plan_cost(paths)
     # the random cuts leave corner_share of the time to the corner pass
     cuts_end = end if math.isinf(end) else t_start + (1.0 - settings.corner_share) * (end - t_start)
-    shortcuts = attempts = 0
-    for _ in range(1 + _RESTARTS):
-        # a restart (deferred certification refuted a motion) runs the same schedule again:
-        # the evaluator now refuses that motion, so it is not taken again
-        sc = Shortcutter(paths, evaluator, cuts_end, np.random.default_rng(seed), settings)
-        stopped = sc.shorten(end)
-        shortcuts, attempts = shortcuts + sc.shortcuts, attempts + sc.attempts
-        if stopped != "refuted":
-            break
+    sc = Shortcutter(paths, evaluator, cuts_end, np.random.default_rng(seed), settings)
+    stopped = sc.shorten(end)
     out = sc.paths
     cost = plan_cost(out)
     if cost > raw_cost:  # float round-off on a plan it could not shorten
@@ -770,4 +810,4 @@ def shortcut(paths: Sequence[np.ndarray], evaluator: Evaluator, *, deadline: flo
     stats = evaluator.stats().minus(before)
     elapsed = time.perf_counter() - t_start
     stats.time_s = elapsed
-    return ShortcutResult(out, raw_cost, cost, shortcuts, attempts, elapsed, stats, stopped)
+    return ShortcutResult(out, raw_cost, cost, sc.shortcuts, sc.attempts, elapsed, stats, stopped)

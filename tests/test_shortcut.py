@@ -315,15 +315,21 @@ def test_deferred_certification_certifies_the_answer(workcell, panda_roadmap):
 def test_refuted_certification_is_remembered(workcell, panda_roadmap):
     """A plan whose motions have no certificate is refuted by ``certify`` and the
     evaluator refuses those motions from then on, screened or not; the input
-    needs no certificate."""
+    needs no certificate, and a checkpoint backs off to it."""
     plan, ev = solve("cbls", workcell.problem, panda_roadmap, certified=True)
     sc = _shortcutter(plan.paths, ev)
     assert sc.defer and sc.certify() == "ok"
     # every arm straight from start to goal in one step: in this work cell that collides
     straight = [np.stack([p[0], p[-1]]) for p in plan.paths]
     assert dense_contacts(workcell.world, straight, ev.resolution, factor=4)
-    sc.paths = straight
-    assert sc.certify() == "refuted" and sc.refuted
+    sc._set_plan(straight)
+    assert sc.certify() == "refuted" and sc.refuted == 1
     with ev.screening():
         assert not sc._valid(straight, 0, 1)
     assert not sc._valid(straight, 0, 1)
+    # a checkpoint backs off to the latest plan kept before it that certifies: here the input
+    sc._set_plan(straight)
+    assert sc.checkpoint()
+    assert sc.refuted == 2 and sc.history == []
+    for p, q in zip(sc.paths, plan.paths):
+        np.testing.assert_array_equal(p, q)
