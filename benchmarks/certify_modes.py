@@ -7,7 +7,8 @@ the default), each with a fresh evaluator, one after the other, and prints per
 planner and mode the median query time, the median ratio to plain, the share
 of query time spent outside collision checks (``1 - evaluator time / query
 time``) and the median edge evaluations (both tiers; certificates alone in
-brackets).
+brackets). Every evaluator builds its checkers and certificates before the
+planner's clock starts (``Evaluator.prepare(..., certificates=True)``).
 
     python benchmarks/certify_modes.py --single 10000 --multi 10000
 """
@@ -33,8 +34,9 @@ def run(session: Session, planner: str, n: int, eps: float, mode: str) -> dict:
     name, settings = session.settings(planner, overrides)
     pl = session.planner(name, settings)
     ev = Evaluator(session.world, resolution=settings.resolution, certified=mode != "plain")
-    if pl.needs_roadmaps and session.problem.num_arms > 1:
-        ev.prepare(pairs=True)
+    # Checkers and certificates built before the clock: query time, not the one-off
+    # set-up of a fresh evaluator (certificates are otherwise built on first use).
+    ev.prepare(pairs=pl.needs_roadmaps and session.problem.num_arms > 1, certificates=True)
     before = ev.stats()
     plan = pl.plan(session.problem, ev, settings)
     checks = ev.stats().minus(before).time_s

@@ -308,7 +308,8 @@ class Evaluator:
         all_arms = tuple(range(world.num_arms))
         self._composite_scope: Scope = (all_arms, True)
 
-    def prepare(self, pairs: bool = False, composite: bool = False) -> None:
+    def prepare(self, pairs: bool = False, composite: bool = False,
+                certificates: bool = False) -> None:
         """Build the arm-pair or composite checkers now (idempotent).
 
         Planners call this before starting their clock, so that their time
@@ -317,6 +318,9 @@ class Evaluator:
         certificates of arm pairs stay on first use (see
         :class:`CertifiedMotions`: most pairs are never certified); composite
         motions are always certified, so theirs are built here.
+        ``certificates`` (certified evaluators): also build every certificate
+        of the arms and of the prepared pairs (10-25 ms each), for timing
+        queries without that one-off set-up.
         """
         if pairs:
             self._pair_filter()
@@ -328,6 +332,10 @@ class Evaluator:
             checker = self._motion_checker(self._composite_scope)
             if isinstance(checker, CertifiedMotions):
                 checker.swept, checker.exact  # noqa: B018 (cached properties: built now)
+        if certificates:
+            for checker in self._motions.values():
+                if isinstance(checker, CertifiedMotions):
+                    checker.swept, checker.exact  # noqa: B018 (cached properties: built now)
 
     @contextmanager
     def screening(self) -> Iterator[None]:

@@ -148,3 +148,29 @@ def test_screening_records_sampled_collisions_as_certified(roadmaps):
     assert ev.motion_valid(0, q0, away)  # certified now
     assert ev.counters.edge_evaluations == 3 and ev.counters.certifications == 1
     assert Evaluator(world, certified=True).motion_valid(0, q0, away)
+
+
+def test_prepared_certificates_give_the_same_answers(roadmaps):
+    """``prepare(certificates=True)`` builds the certificates a search would
+    build on first use (arms and prepared pairs), and nothing else changes: the
+    same answers and counts as an evaluator that builds them when asked."""
+    panda, _ = roadmaps["panda"]
+    world = World([(panda, se3([-0.5, 0, 0])), (panda, se3([0.5, 0, 0], [0, 0, np.pi]))],
+                  [make_obstacle("box", se3([0.0, 0.45, 0.2]), size=[0.08, 0.08, 0.8])])
+    rng = np.random.default_rng(7)
+    draw, lazy, built = (Evaluator(world, certified=True) for _ in range(3))
+    lazy.prepare(pairs=True)
+    built.prepare(pairs=True, certificates=True)
+    checkers = list(built._motions.values())
+    assert len(checkers) == 3  # two arms and their pair
+    assert all({"swept", "exact"} <= set(c.__dict__) for c in checkers)
+    assert not any({"swept", "exact"} & set(c.__dict__) for c in lazy._motions.values())
+    for _ in range(20):
+        q = [free_config(draw, panda, rng) for _ in range(2)]
+        step = rng.uniform(-0.6, 0.6, size=(2, 7))
+        assert lazy.motion_valid(0, q[0], q[0] + step[0]) == built.motion_valid(0, q[0], q[0] + step[0])
+        assert (lazy.arms_apart(0, q[0], q[0] + step[0], 1, q[1], q[1] + step[1])
+                == built.arms_apart(0, q[0], q[0] + step[0], 1, q[1], q[1] + step[1]))
+    a, b = lazy.stats(), built.stats()
+    assert (a.edge_evaluations, a.pair_checks, a.config_checks) == (b.edge_evaluations, b.pair_checks,
+                                                                    b.config_checks)
