@@ -648,9 +648,13 @@ class Shortcutter:
         self.drop_waits()
         if not self.checkpoint():
             return "deadline"
+        if self.defer and not math.isinf(end):
+            # the corners' new motions are certified after them: half of what is left
+            self.deadline = time.perf_counter() + 0.5 * (end - time.perf_counter())
         if not self.pull_corners():
             stopped = "deadline"
         self.respace()
+        self.deadline = end
         return stopped if self.checkpoint() else "deadline"
 
     def checkpoint(self) -> bool:
