@@ -180,25 +180,20 @@ class CertifiedMotions:
     real collision or from step 4, so this accepts at least what step 4 alone
     does.
 
-    The certificates of steps 1, 3 and 4 are built on first use (``swept`` and
-    ``exact`` are factories): a search that screens (sampled answers first)
-    certifies only its answer, and the arm pairs whose motions never come
-    close are never certified, so their checkers are never built (a ring of
-    ten arms has 30 pairs that can touch, ~25 ms of set-up each).
+    Step 4's checker, the dearest to build (10-25 ms), is built on first use
+    (``exact`` is a factory): a search that screens certifies only its
+    answer, and most of its motions and arm pairs pass steps 1-3 (on a ring of
+    ten arms 4 of the 40 checkers ever need step 4).
     """
 
     certified = True
 
-    def __init__(self, swept: Callable[[], SweptSampleCertifier], sampled: SampledChecker,
+    def __init__(self, swept: SweptSampleCertifier, sampled: SampledChecker,
                  exact: Callable[[], MotionChecker], fine_inflation: float):
-        self._make_swept = swept
+        self.swept = swept
         self.sampled = sampled
         self._make_exact = exact
         self.fine_inflation = float(fine_inflation)
-
-    @cached_property
-    def swept(self) -> SweptSampleCertifier:
-        return self._make_swept()
 
     @cached_property
     def exact(self) -> MotionChecker:
@@ -315,12 +310,12 @@ class Evaluator:
         Planners call this before starting their clock, so that their time
         counts checks, not set-up (a few ms per arm pair, ~40 ms for five arms'
         composite); anything not prepared is built on first use. The
-        certificates of arm pairs stay on first use (see
-        :class:`CertifiedMotions`: most pairs are never certified); composite
-        motions are always certified, so theirs are built here.
-        ``certificates`` (certified evaluators): also build every certificate
-        of the arms and of the prepared pairs (10-25 ms each), for timing
-        queries without that one-off set-up.
+        conservative-advancement step of certified checkers stays on first use
+        (see :class:`CertifiedMotions`: few motions need it), but for the
+        composite, whose motions are always certified. ``certificates``
+        (certified evaluators): build that step too for the arms and the
+        prepared pairs (10-25 ms each), for timing queries without any
+        one-off set-up.
         """
         if pairs:
             self._pair_filter()
@@ -331,11 +326,11 @@ class Evaluator:
             self._collision_checker(self._composite_scope)
             checker = self._motion_checker(self._composite_scope)
             if isinstance(checker, CertifiedMotions):
-                checker.swept, checker.exact  # noqa: B018 (cached properties: built now)
+                checker.exact  # noqa: B018 (a cached property: built now)
         if certificates:
             for checker in self._motions.values():
                 if isinstance(checker, CertifiedMotions):
-                    checker.swept, checker.exact  # noqa: B018 (cached properties: built now)
+                    checker.exact  # noqa: B018 (a cached property: built now)
 
     @contextmanager
     def screening(self) -> Iterator[None]:
@@ -379,7 +374,7 @@ class Evaluator:
         from .certified import FINE_INFLATION, certified_checker, swept_certifier
 
         sampled = SampledChecker(self._collision_checker(scope), self.resolution)
-        return CertifiedMotions(partial(swept_certifier, self.world, *scope, self.resolution), sampled,
+        return CertifiedMotions(swept_certifier(self.world, *scope, self.resolution), sampled,
                                 partial(certified_checker, self.world, *scope), FINE_INFLATION)
 
     def _timed_motion(self, checker: MotionChecker, q0: np.ndarray, q1: np.ndarray,

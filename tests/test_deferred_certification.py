@@ -163,8 +163,8 @@ def test_prepared_certificates_give_the_same_answers(roadmaps):
     built.prepare(pairs=True, certificates=True)
     checkers = list(built._motions.values())
     assert len(checkers) == 3  # two arms and their pair
-    assert all({"swept", "exact"} <= set(c.__dict__) for c in checkers)
-    assert not any({"swept", "exact"} & set(c.__dict__) for c in lazy._motions.values())
+    assert all("exact" in c.__dict__ for c in checkers)
+    assert not any("exact" in c.__dict__ for c in lazy._motions.values())
     for _ in range(20):
         q = [free_config(draw, panda, rng) for _ in range(2)]
         step = rng.uniform(-0.6, 0.6, size=(2, 7))
