@@ -628,7 +628,9 @@ class Shortcutter:
 
         Deferred certification (``defer``) certifies the plan at checkpoints
         (:meth:`checkpoint`): half-way through the cuts' time (if they are still
-        going), after the cuts, and after the corners and re-spacing. Whatever
+        going; it may use all the time left, and the cuts then go on for half
+        of what it leaves if their own time is up), after the cuts, and after
+        the corners and re-spacing (which get half of what is left). Whatever
         happens, the plan left is certified: a bound too short to certify the
         cuts loses the cuts since the last checkpoint, not all of them.
         """
@@ -637,9 +639,15 @@ class Shortcutter:
         if self.defer and not math.isinf(cuts_end):
             self.deadline = time.perf_counter() + 0.5 * (cuts_end - time.perf_counter())
             stopped = self.run()
-            self.deadline = cuts_end
+            # this checkpoint may use all the time left (certificates it gets are kept
+            # by the evaluator, so the next checkpoint does not ask them again)
+            self.deadline = end
             if stopped == "deadline" and not self.checkpoint():
                 return stopped
+            # the cuts go on until their deadline, or (a long checkpoint: a refuted plan)
+            # for half of what is left
+            now = time.perf_counter()
+            self.deadline = max(cuts_end, now + 0.5 * (end - now))
         if stopped == "deadline":
             stopped = self.run()
         self.deadline = end
