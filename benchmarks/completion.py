@@ -68,7 +68,8 @@ def run_one(scene, run: str, n: int, time_limit: float, recheck: bool, roadmaps:
     row = {"run": run, "n": n if run != "rrt" else 0, "status": str(plan.status), "time_s": plan.time_s,
            "wall_s": wall, "cost": plan.cost if plan.solved else None,
            "edges": plan.stats.edge_evaluations, "reason": plan.extra.get("reason"),
-           "fallback": plan.extra.get("fallback")}
+           "fallback": plan.extra.get("fallback"), "method": plan.extra.get("method"),
+           "rounds": plan.extra.get("certification_rounds")}
     if recheck and plan.solved:
         row["contacts"] = len(dense_contacts(world, plan.paths, ev.resolution))
     return row

@@ -39,6 +39,11 @@ steps instead:
    at which a link always meets an obstacle, whatever the other joints do
    (a UR5's upper arm in the floor). Every path crosses that value, so a wall
    found is a proof: ``no_solution``, with the joint and the link named.
+   The test costs up to a second or two on 6-7 DoF arms among many boxes,
+   while RRT-Connect (the default fallback) finds most paths in a few hundred
+   motion checks: it runs first and pauses after ``wall_after`` checks
+   (default :data:`DEFAULT_WALL_AFTER`; a count, like ``suspect_after``) for
+   the test, and its trees grow on only if there is no wall.
 4. **Fallback.** The arm's query graph grows and the search runs again on
    it with the time left. ``rrtconnect`` (the default): OMPL RRT-Connect in
    the arm's joint space, on the same evaluator (states: ``config_valid``,
@@ -86,6 +91,8 @@ if TYPE_CHECKING:  # the command line imports FALLBACKS without the collision st
 FALLBACKS = ("rrtconnect", "densify", "off")
 # Vertices a root search may expand before it is suspected to be stuck (step 3).
 DEFAULT_SUSPECT_AFTER = 50
+# Motion checks of the rrtconnect fallback before the wall test (step 3b).
+DEFAULT_WALL_AFTER = 256
 
 
 @dataclass(frozen=True)
@@ -96,7 +103,8 @@ class Completion:
     search may expand (distinct vertices out of which it really evaluated
     motions) before the fallback runs (None: only after a proved failure); ``fallback_share``:
     share of the time left that a fallback after a suspected failure may use; ``escape_step`` (rad, max-norm)
-    and ``escape_directions``: the enclosure test; ``densify_samples`` per
+    and ``escape_directions``: the enclosure test; ``wall_after``: motion checks
+    of the rrtconnect fallback before the wall test (0: the test first); ``densify_samples`` per
     centre and round, ``densify_rounds``: the densify fallback.
     """
 
@@ -105,6 +113,7 @@ class Completion:
     fallback_share: float = 0.75
     escape_step: float = 0.1
     escape_directions: int = 32
+    wall_after: int = DEFAULT_WALL_AFTER
     densify_samples: int = 25
     densify_rounds: int = 8
 
@@ -114,6 +123,9 @@ class Completion:
         if self.suspect_after is not None and not (isinstance(self.suspect_after, int)
                                                    and self.suspect_after >= 1):
             raise ValueError(f"suspect_after must be a positive integer, got {self.suspect_after!r}")
+        if isinstance(self.wall_after, bool) or not (isinstance(self.wall_after, int)
+                                                     and self.wall_after >= 0):
+            raise ValueError(f"wall_after must be an integer >= 0, got {self.wall_after!r}")
         if not 0 < self.fallback_share <= 1:
             raise ValueError(f"fallback_share must be in (0, 1], got {self.fallback_share!r}")
 
@@ -258,6 +270,7 @@ class _Root:
         self.stats = Stats()
         self.info: dict = {}  # the fallback's record, once it runs
         self.why: str | None = None  # why the roadmap alone failed, once known
+        self.wall_reason: str | None = None  # the proof of no path, once a wall is found
 
     def run(self, budget: int | None, until: float | None = None) -> tuple[SearchResult, _Recorder]:
         """One search of at most ``budget`` expanded vertices (``TIMEOUT`` when it stops
@@ -318,14 +331,10 @@ class _Root:
                         if proved else f"{who}: no roadmap path found within "
                                        f"{completion.suspect_after} expanded vertices")
         # 3b: a joint value every path crosses where a link always meets an obstacle (a
-        # UR5's upper arm in the floor): a proof, before time goes to the fallback.
-        from .walls import find_wall  # the collision stack, only once the roadmap failed
-
-        start, goal = graph.config(graph.start), graph.config(graph.goal)
-        wall = find_wall(self.evaluator.world, self.arm, start, goal, self.deadline)
-        if wall is not None:
-            return done(SearchResult(Status.NO_SOLUTION),
-                        f"{who} has no path: {wall.text(start[wall.joint], goal[wall.joint])}")
+        # UR5's upper arm in the floor): a proof. RRT-Connect, which mostly finds a
+        # path within a few hundred motion checks when there is one, tries first.
+        if completion.method != "rrtconnect" and self.walled():
+            return done(SearchResult(Status.NO_SOLUTION), self.wall_reason)
         if not fallback:
             return done(SearchResult(Status.NO_SOLUTION), self.why + "; fallback is off")
 
@@ -342,6 +351,8 @@ class _Root:
         self.info["time_s"] = round(time.perf_counter() - started, 4)
         if res.solved:
             return done(res)
+        if self.wall_reason:
+            return done(SearchResult(Status.NO_SOLUTION), self.wall_reason)
         if not proved:
             # The fallback did not find a way in its share of time: the search goes on.
             res = self.run(None)[0]
@@ -351,9 +362,26 @@ class _Root:
         status = Status.TIMEOUT if time.perf_counter() >= deadline else Status.NO_SOLUTION
         return done(SearchResult(status), f"{self.why}; {failed}")
 
+    def walled(self) -> bool:
+        """Is there a wall between the arm's start and goal (:mod:`lazymapf.walls`)?
+        Found: ``wall_reason`` says where."""
+        from .walls import find_wall  # the collision stack, only once the roadmap failed
+
+        graph = self.graph
+        start, goal = graph.config(graph.start), graph.config(graph.goal)
+        wall = find_wall(self.evaluator.world, self.arm, start, goal, self.deadline)
+        if wall is None:
+            return False
+        self.wall_reason = f"{self.who} has no path: {wall.text(start[wall.joint], goal[wall.joint])}"
+        return True
+
     def _rrtconnect(self, until: float) -> SearchResult:
-        """RRT-Connect's path added to the graph, then the search on the grown graph."""
-        chain = _rrt_augment(self.graph, self.evaluator, self.arm, self.seed, until, self.info)
+        """RRT-Connect's path added to the graph, then the search on the grown graph.
+
+        RRT-Connect pauses after ``wall_after`` motion checks for the wall test
+        and goes on, on the same trees, only if it finds no wall."""
+        chain = _rrt_augment(self.graph, self.evaluator, self.arm, self.seed, until, self.info,
+                             self.completion.wall_after, lambda: not self.walled())
         if chain is None:
             return SearchResult(Status.NO_SOLUTION)
         # The search improves on the sampled path through roadmap edges, but an
@@ -413,16 +441,20 @@ def _attach_text(graph: QueryGraph, v: int, tried: int) -> str:
 
 
 def _rrt_augment(graph: QueryGraph, evaluator: Evaluator, arm: int, seed: int, until: float,
-                 info: dict) -> list[int] | None:
+                 info: dict, pause_after: int | None = None,
+                 on_pause: Callable[[], bool] | None = None) -> list[int] | None:
     """Connect the arm's start and goal by RRT-Connect, add the path to ``graph`` and
-    return it as graph vertices (None when RRT-Connect found none by ``until``)."""
+    return it as graph vertices (None when RRT-Connect found none by ``until``, or
+    ``on_pause`` stopped it; see :func:`lazymapf.rrt.rrt_connect`)."""
     robot = evaluator.world.arms[arm].robot
     start, goal = graph.start, graph.goal
     out = rrt_connect(robot.lower, robot.upper, graph.config(start), graph.config(goal),
                       lambda q: evaluator.config_valid(arm, q),
                       lambda a, b: evaluator.motion_valid(arm, a, b),
-                      seed=seed * 1009 + arm, deadline=until)
-    info["rrt"] = {k: out.info[k] for k in ("tree_vertices", "motion_checks") if k in out.info}
+                      seed=seed * 1009 + arm, deadline=until, pause_after=pause_after,
+                      on_pause=on_pause)
+    info["rrt"] = {k: out.info[k] for k in ("tree_vertices", "motion_checks", "paused_after")
+                   if k in out.info}
     if not out.solved:
         return None
     inner = out.states[1:-1]

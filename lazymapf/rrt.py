@@ -10,6 +10,11 @@ Determinism: ``ompl.util.RNG.setSeed`` is called with :func:`ompl_seed` of the
 caller's seed before any OMPL object exists. The deadline is OMPL's
 termination condition, and after it every callback answers "invalid" so that
 RRT-Connect's inner connect loop cannot overrun it by more than one check.
+
+A search can also *pause* after a number of motion checks (a count of work,
+not a time): the caller's ``on_pause()`` then decides whether the same trees
+grow on until the deadline (the completion fallback runs its wall test there,
+:mod:`lazymapf.completion`).
 """
 
 from __future__ import annotations
@@ -46,7 +51,8 @@ class RRTResult:
 
 def rrt_connect(lower: np.ndarray, upper: np.ndarray, start: np.ndarray, goal: np.ndarray,
                 state_valid: StateValid, motion_valid: MotionValid, *, seed: int = 0,
-                deadline: float, simplify: bool = False, max_extension: float | None = None) -> RRTResult:
+                deadline: float, simplify: bool = False, max_extension: float | None = None,
+                pause_after: int | None = None, on_pause: Callable[[], bool] | None = None) -> RRTResult:
     """RRT-Connect from ``start`` to ``goal`` in the box [lower, upper] until ``deadline``
     (a ``time.perf_counter`` value).
 
@@ -55,7 +61,9 @@ def rrt_connect(lower: np.ndarray, upper: np.ndarray, start: np.ndarray, goal: n
     ``PathSimplifier`` in the time left; the simplified path keeps the exact
     endpoints or is discarded (``info["simplified"]`` says which). ``max_extension``:
     RRT-Connect's maximum extension (Euclidean), by default OMPL's (20 % of
-    the space's extent).
+    the space's extent). ``pause_after``: stop after that many motion checks
+    without a path and call ``on_pause()``: True grows the same trees on until
+    the deadline, False returns unsolved (``info["paused"]`` is True then).
     """
     from ompl import base as ob
     from ompl import geometric as og
@@ -73,11 +81,13 @@ def rrt_connect(lower: np.ndarray, upper: np.ndarray, start: np.ndarray, goal: n
     clock = time.perf_counter
     expired = [False]
     checks = [0]
+    # The check count at which the search pauses (None: it does not, or no longer).
+    budget = [pause_after]
 
     def past_deadline() -> bool:
         if not expired[0] and clock() >= deadline:
             expired[0] = True
-        return expired[0]
+        return expired[0] or (budget[0] is not None and checks[0] >= budget[0])
 
     space = ob.RealVectorStateSpace(dim)
     bounds = ob.RealVectorBounds(dim)
@@ -120,12 +130,25 @@ def rrt_connect(lower: np.ndarray, upper: np.ndarray, start: np.ndarray, goal: n
     planner.setup()
 
     status = planner.solve(ob.PlannerTerminationCondition(past_deadline))
+    info: dict = {}
+
+    def exact() -> bool:
+        return bool(pdef.hasExactSolution()) and not bool(pdef.hasApproximateSolution())
+
+    if budget[0] is not None and not exact() and not expired[0]:
+        # Paused by the check count: the motion that hit it was answered "invalid"
+        # unchecked, which only keeps an edge out of a tree.
+        info["paused_after"] = checks[0]
+        budget[0] = None
+        if on_pause is not None and on_pause():
+            status = planner.solve(ob.PlannerTerminationCondition(past_deadline))
+        else:
+            info["paused"] = True
     pd = ob.PlannerData(si)
     planner.getPlannerData(pd)
-    info = {"tree_vertices": int(pd.numVertices()), "range": float(planner.getRange()),
-            "ompl_status": str(status.asString())}
-    exact = bool(pdef.hasExactSolution()) and not bool(pdef.hasApproximateSolution())
-    if not exact:
+    info.update({"tree_vertices": int(pd.numVertices()), "range": float(planner.getRange()),
+                 "ompl_status": str(status.asString())})
+    if not exact():
         info["motion_checks"] = checks[0]
         return RRTResult(None, None, info)
 

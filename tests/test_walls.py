@@ -67,3 +67,43 @@ def test_the_planner_answers_no_solution_at_once(floor_world, tmp_path, monkeypa
     assert plan.status.value == "no_solution"
     reason = plan.to_json(["ur5"])["reason"]
     assert "joint 2" in reason and "upper_arm" in reason
+
+
+def test_rrtconnect_pauses_for_the_wall_test(floor_world):
+    """The fallback's RRT-Connect runs ``wall_after`` motion checks, then the wall test
+    (a proof: no_solution with the wall named), and its trees grow on only without one."""
+    from lazymapf.completion import Completion, solve_root
+    from lazymapf.roadmap import QueryGraph, RoadmapParams, build_roadmap
+    from lazymapf.search import leastar
+
+    robot = floor_world.arms[0].robot
+    roadmap = build_roadmap(robot, RoadmapParams.for_robot(robot, n=150))
+    goal = UP.copy()
+    goal[1] += 2 * np.pi
+    for after in (0, 40):
+        out = solve_root(QueryGraph(roadmap, [UP, goal]), Evaluator(floor_world), 0, leastar,
+                         deadline=float("inf"), completion=Completion(wall_after=after))
+        assert out.result.status.value == "no_solution"
+        assert "joint 2" in out.reason and "upper_arm" in out.reason
+        assert out.fallback["rrt"]["paused_after"] == after == out.fallback["rrt"]["motion_checks"]
+
+
+def test_no_wall_test_when_rrtconnect_finds_the_path_first(floor_world, monkeypatch):
+    from lazymapf import walls
+    from lazymapf.completion import Completion, solve_root
+    from lazymapf.roadmap import QueryGraph, RoadmapParams, build_roadmap
+    from lazymapf.search import leastar
+
+    calls = []
+    monkeypatch.setattr(walls, "find_wall", lambda *a, **k: calls.append(a) or None)
+    robot = floor_world.arms[0].robot
+    roadmap = build_roadmap(robot, RoadmapParams.for_robot(robot, n=150))
+    goal = UP + np.array([3.0, 0.0, 0.0, -1.0, 5.0, 5.0])  # beyond one edge of the radius
+    assert np.abs(goal - UP).sum() > roadmap.radius
+    # A budget of one vertex: the fallback runs whatever the roadmap offers.
+    for after, tests in ((10_000, 0), (0, 1)):
+        out = solve_root(QueryGraph(roadmap, [UP, goal]), Evaluator(floor_world), 0, leastar,
+                         deadline=float("inf"),
+                         completion=Completion(suspect_after=1, wall_after=after))
+        assert out.result.solved and out.fallback["method"] == "rrtconnect"
+        assert len(calls) == tests
