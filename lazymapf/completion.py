@@ -74,7 +74,7 @@ from __future__ import annotations
 
 import time
 from collections import deque
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING
 
@@ -93,6 +93,11 @@ FALLBACKS = ("rrtconnect", "densify", "off")
 DEFAULT_SUSPECT_AFTER = 50
 # Motion checks of the rrtconnect fallback before the wall test (step 3b).
 DEFAULT_WALL_AFTER = 256
+# Motion checks the rrtconnect fallback of one arm among others spends looking for a
+# path clear of them at their starts and goals (Completion._rrtconnect).
+CLEAR_AFTER = 1024
+# Halvings of a composite RRT-Connect step whose certificate fails (composite_rrtconnect).
+COMPOSITE_SPLIT_DEPTH = 3
 
 
 @dataclass(frozen=True)
@@ -235,7 +240,8 @@ def enclosed(evaluator: Evaluator, arm: int, q: np.ndarray, step: float = 0.1,
 
 def solve_root(graph: QueryGraph, evaluator: Evaluator, arm: int, search: Callable[..., SearchResult],
                *, eps: float = 1.0, deadline: float, seed: int = 0,
-               completion: Completion | None = None, **search_kw) -> RootOutcome:
+               completion: Completion | None = None,
+               resting: Sequence[tuple[int, np.ndarray]] = (), **search_kw) -> RootOutcome:
     """Arm ``arm``'s root search on ``graph`` with the completion steps of this module.
 
     ``search`` is a single-arm search of :mod:`lazymapf.search` (called with
@@ -243,10 +249,13 @@ def solve_root(graph: QueryGraph, evaluator: Evaluator, arm: int, search: Callab
     :meth:`QueryGraph.augment`). The outcome's ``reason`` says, for a failure,
     which arm and what failed; ``fallback`` what the fallback did, if it ran.
     A deadline that passes inside it gives a ``TIMEOUT`` outcome (never
-    :class:`~lazymapf.search.protocol.OutOfTime`).
+    :class:`~lazymapf.search.protocol.OutOfTime`). ``resting``: the other arms
+    of a multi-arm problem at their starts and goals, as (arm, configuration);
+    the rrtconnect fallback first looks for a path clear of them.
     """
     root = _Root(graph, evaluator, arm, search, eps, deadline, seed, completion or Completion(),
                  search_kw)
+    root.resting = list(resting)
     try:
         out = root.solve()
     except OutOfTime:  # the clock, read before a motion check, stopped a search
@@ -271,6 +280,7 @@ class _Root:
         self.info: dict = {}  # the fallback's record, once it runs
         self.why: str | None = None  # why the roadmap alone failed, once known
         self.wall_reason: str | None = None  # the proof of no path, once a wall is found
+        self.resting: list[tuple[int, np.ndarray]] = []  # the other arms at rest (solve_root)
 
     def run(self, budget: int | None, until: float | None = None) -> tuple[SearchResult, _Recorder]:
         """One search of at most ``budget`` expanded vertices (``TIMEOUT`` when it stops
@@ -379,9 +389,44 @@ class _Root:
         """RRT-Connect's path added to the graph, then the search on the grown graph.
 
         RRT-Connect pauses after ``wall_after`` motion checks for the wall test
-        and goes on, on the same trees, only if it finds no wall."""
-        chain = _rrt_augment(self.graph, self.evaluator, self.arm, self.seed, until, self.info,
-                             self.completion.wall_after, lambda: not self.walled())
+        and goes on, on the same trees, only if it finds no wall. With other
+        arms (``resting``), those first checks look for a path clear of them at
+        their starts and goals: CBS can then let this arm pass while they wait,
+        or after they arrived, where a path through them leaves conflicts a
+        thin query graph cannot resolve (hard-3xmixed q01: a UR5 whose start
+        attaches to no roadmap edge, 2273 CT nodes in 60 s). Without such a
+        path (or a wall), any path, on new trees."""
+        ev, arm, after, info = self.evaluator, self.arm, self.completion.wall_after, self.info
+        if self.resting:
+            resting = self.resting
+
+            def clear(q) -> bool:
+                return ev.config_valid(arm, q) and all(ev.pair_config_valid(arm, q, k, r)
+                                                       for k, r in resting)
+
+            def clear_motion(a, b) -> bool:
+                return ev.motion_valid(arm, a, b) and all(ev.arms_apart(arm, a, b, k, r, r)
+                                                          for k, r in resting)
+
+            walled = []  # the wall test, at the first pause (a no-path proof ends the try)
+
+            def on_pause() -> bool:
+                if walled:
+                    return False  # the second pause: no clear path within CLEAR_AFTER checks
+                walled.append(self.walled())
+                return not walled[0]
+
+            chain = _rrt_augment(self.graph, ev, arm, self.seed, until, info,
+                                 [after, max(after, CLEAR_AFTER)], on_pause, clear, clear_motion)
+            info["clear_of_resting"] = chain is not None
+            if chain is None and not self.wall_reason:
+                info["rrt_clear"] = info.pop("rrt")
+                if not walled and self.walled():  # the try ended before its first pause
+                    return SearchResult(Status.NO_SOLUTION)
+                chain = _rrt_augment(self.graph, ev, arm, self.seed, until, info)
+        else:
+            chain = _rrt_augment(self.graph, ev, arm, self.seed, until, info, after,
+                                 lambda: not self.walled())
         if chain is None:
             return SearchResult(Status.NO_SOLUTION)
         # The search improves on the sampled path through roadmap edges, but an
@@ -442,15 +487,19 @@ def _attach_text(graph: QueryGraph, v: int, tried: int) -> str:
 
 def _rrt_augment(graph: QueryGraph, evaluator: Evaluator, arm: int, seed: int, until: float,
                  info: dict, pause_after: int | None = None,
-                 on_pause: Callable[[], bool] | None = None) -> list[int] | None:
+                 on_pause: Callable[[], bool] | None = None,
+                 state_valid: Callable[[np.ndarray], bool] | None = None,
+                 motion_valid: Callable[[np.ndarray, np.ndarray], bool] | None = None,
+                 ) -> list[int] | None:
     """Connect the arm's start and goal by RRT-Connect, add the path to ``graph`` and
     return it as graph vertices (None when RRT-Connect found none by ``until``, or
-    ``on_pause`` stopped it; see :func:`lazymapf.rrt.rrt_connect`)."""
+    ``on_pause`` stopped it; see :func:`lazymapf.rrt.rrt_connect`). The checks are
+    the arm's ``config_valid`` and ``motion_valid`` unless others are given."""
     robot = evaluator.world.arms[arm].robot
     start, goal = graph.start, graph.goal
     out = rrt_connect(robot.lower, robot.upper, graph.config(start), graph.config(goal),
-                      lambda q: evaluator.config_valid(arm, q),
-                      lambda a, b: evaluator.motion_valid(arm, a, b),
+                      state_valid or (lambda q: evaluator.config_valid(arm, q)),
+                      motion_valid or (lambda a, b: evaluator.motion_valid(arm, a, b)),
                       seed=seed * 1009 + arm, deadline=until, pause_after=pause_after,
                       on_pause=on_pause)
     info["rrt"] = {k: out.info[k] for k in ("tree_vertices", "motion_checks", "paused_after")
@@ -484,3 +533,70 @@ def completion_extra(outcomes: list[RootOutcome]) -> dict:
     if used:
         extra["fallback"] = used
     return extra
+
+
+def composite_rrtconnect(evaluator: Evaluator, starts: list[np.ndarray], goals: list[np.ndarray],
+                         *, seed: int, until: float, info: dict,
+                         split_depth: int = COMPOSITE_SPLIT_DEPTH) -> list[np.ndarray] | None:
+    """All arms at once: RRT-Connect in the composite joint space, as the baseline plans,
+    returning one (K, dof_i) path per arm (every arm moving on every step) or None.
+
+    States are checked by ``composite_config_valid``; a motion by the checks a
+    CBS answer is judged by: each moving arm's ``motion_valid`` and
+    ``arms_apart`` for every pair of arms that can touch, on their caches
+    (screened while the evaluator screens). A path found is certified at once
+    (:meth:`Evaluator.certifying`): a step whose certificate fails is halved,
+    up to ``split_depth`` times (the halves are the same straight motion, and
+    shorter motions get tighter certificates); a piece that still fails is a
+    collision from then on, and RRT-Connect runs again with the next seed,
+    until ``until``. So the answer is certified like any other, and the
+    deferred certification of the whole answer finds it in the caches.
+    ``info`` gets ``attempts``, ``motion_checks`` and ``splits``.
+    """
+    world = evaluator.world
+    dofs = world.dofs
+    cuts = np.cumsum(dofs)[:-1]
+    n = len(dofs)
+    pairs = [(i, k) for i in range(n) for k in range(i + 1, n) if evaluator.arms_can_touch(i, k)]
+    lower = np.concatenate([a.robot.lower for a in world.arms]).astype(float)
+    upper = np.concatenate([a.robot.upper for a in world.arms]).astype(float)
+    start = np.concatenate([np.asarray(q, dtype=float) for q in starts])
+    goal = np.concatenate([np.asarray(q, dtype=float) for q in goals])
+
+    def step_free(q0: np.ndarray, q1: np.ndarray) -> bool:
+        a, b = np.split(q0, cuts), np.split(q1, cuts)
+        for i in range(n):
+            if not np.array_equal(a[i], b[i]) and not evaluator.motion_valid(i, a[i], b[i]):
+                return False
+        return all(evaluator.arms_apart(i, a[i], b[i], k, a[k], b[k]) for i, k in pairs)
+
+    def certified(q0: np.ndarray, q1: np.ndarray, depth: int) -> list[np.ndarray] | None:
+        """States after ``q0`` up to ``q1`` whose steps certify, or None."""
+        if step_free(q0, q1):
+            return [q1]
+        if depth == 0 or time.perf_counter() >= until:
+            return None
+        info["splits"] = info.get("splits", 0) + 1
+        mid = 0.5 * (q0 + q1)
+        first = certified(q0, mid, depth - 1)
+        second = certified(mid, q1, depth - 1) if first is not None else None
+        return None if second is None else first + second
+
+    info.update(attempts=0, motion_checks=0)
+    while time.perf_counter() < until:
+        out = rrt_connect(lower, upper, start, goal, evaluator.composite_config_valid, step_free,
+                          seed=seed * 7919 + info["attempts"], deadline=until)
+        info["attempts"] += 1
+        info["motion_checks"] += out.info.get("motion_checks", 0)
+        if not out.solved:
+            return None
+        states = [out.states[0]]
+        with evaluator.certifying():
+            for q0, q1 in zip(out.states[:-1], out.states[1:]):
+                more = certified(q0, q1, split_depth)
+                if more is None:
+                    break
+                states += more
+            else:
+                return [np.ascontiguousarray(p) for p in np.split(np.array(states), cuts, axis=1)]
+    return None

@@ -352,6 +352,21 @@ class Evaluator:
         finally:
             self.screening_active = False
 
+    @contextmanager
+    def certifying(self) -> Iterator[None]:
+        """Certify inside :meth:`screening`: motions and pairs are answered as outside it.
+
+        For a planner's fallback that must hand over a certified answer at once
+        (:func:`lazymapf.completion.composite_rrtconnect`) instead of leaving it
+        to the deferred certification of the whole answer.
+        """
+        was = self.screening_active
+        self.screening_active = False
+        try:
+            yield
+        finally:
+            self.screening_active = was
+
     # -- building ---------------------------------------------------------
     def _collision_checker(self, scope: Scope) -> CollisionChecker:
         """The URDF-geometry checker of a scope (configurations, reports, sampled motions)."""

@@ -20,7 +20,7 @@ grow on until the deadline (the completion fallback runs its wall test there,
 from __future__ import annotations
 
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -52,7 +52,8 @@ class RRTResult:
 def rrt_connect(lower: np.ndarray, upper: np.ndarray, start: np.ndarray, goal: np.ndarray,
                 state_valid: StateValid, motion_valid: MotionValid, *, seed: int = 0,
                 deadline: float, simplify: bool = False, max_extension: float | None = None,
-                pause_after: int | None = None, on_pause: Callable[[], bool] | None = None) -> RRTResult:
+                pause_after: int | Sequence[int] | None = None,
+                on_pause: Callable[[], bool] | None = None) -> RRTResult:
     """RRT-Connect from ``start`` to ``goal`` in the box [lower, upper] until ``deadline``
     (a ``time.perf_counter`` value).
 
@@ -63,7 +64,8 @@ def rrt_connect(lower: np.ndarray, upper: np.ndarray, start: np.ndarray, goal: n
     RRT-Connect's maximum extension (Euclidean), by default OMPL's (20 % of
     the space's extent). ``pause_after``: stop after that many motion checks
     without a path and call ``on_pause()``: True grows the same trees on until
-    the deadline, False returns unsolved (``info["paused"]`` is True then).
+    the deadline (or the next count, for several increasing counts), False
+    returns unsolved (``info["paused"]`` is True then).
     """
     from ompl import base as ob
     from ompl import geometric as og
@@ -81,8 +83,9 @@ def rrt_connect(lower: np.ndarray, upper: np.ndarray, start: np.ndarray, goal: n
     clock = time.perf_counter
     expired = [False]
     checks = [0]
-    # The check count at which the search pauses (None: it does not, or no longer).
-    budget = [pause_after]
+    # The check counts at which the search pauses; budget[0]: the next (None: no more).
+    pauses = [pause_after] if isinstance(pause_after, int) else list(pause_after or [])
+    budget = [pauses.pop(0) if pauses else None]
 
     def past_deadline() -> bool:
         if not expired[0] and clock() >= deadline:
@@ -135,15 +138,16 @@ def rrt_connect(lower: np.ndarray, upper: np.ndarray, start: np.ndarray, goal: n
     def exact() -> bool:
         return bool(pdef.hasExactSolution()) and not bool(pdef.hasApproximateSolution())
 
-    if budget[0] is not None and not exact() and not expired[0]:
+    while budget[0] is not None and not exact() and not expired[0]:
         # Paused by the check count: the motion that hit it was answered "invalid"
         # unchecked, which only keeps an edge out of a tree.
         info["paused_after"] = checks[0]
-        budget[0] = None
+        budget[0] = pauses.pop(0) if pauses else None
         if on_pause is not None and on_pause():
             status = planner.solve(ob.PlannerTerminationCondition(past_deadline))
         else:
             info["paused"] = True
+            break
     pd = ob.PlannerData(si)
     planner.getPlannerData(pd)
     info.update({"tree_vertices": int(pd.numVertices()), "range": float(planner.getRange()),

@@ -17,7 +17,7 @@ Hierarchy::
     |                           (roadmap searches: leastar, astar, lazysp)
     |   +-- CBSSettings       + focal_w, wait_cost, max_ct_nodes,  (cbs, cbls)
     |                           high_level, prioritized, prioritized_ct_nodes, prioritized_after,
-    |                           prioritized_from_arms, prioritized_searches
+    |                           prioritized_from_arms, prioritized_searches, composite_after
     +-- RRTConnectSettings    + simplify, range   (baselines.rrtconnect)
 """
 
@@ -249,7 +249,8 @@ class CBSSettings(SearchSettings):
     ``prioritized_from_arms`` and ``prioritized_searches``:
     how the constraint tree is searched and when and how prioritized planning is tried
     (see :mod:`lazymapf.multi.cbs`; with ``prioritized=False`` every answer at
-    eps = 1 is optimal).
+    eps = 1 is optimal). ``composite_after``: when RRT-Connect in the composite
+    space of all arms gets its turn (with ``fallback`` on; 1: never).
     """
 
     focal_w: float | None = setting(None, optional(within(1, limits.MAX_EPS)),
@@ -275,6 +276,10 @@ class CBSSettings(SearchSettings):
         20, integer(0, limits.MAX_CT_NODES),
         "searches of one arm in one priority order before that order is given up at first "
         "(doubling each time it is; 0: no bound)")
+    composite_after: float = setting(
+        0.5, fraction,
+        "share of the time limit after which RRT-Connect in the composite space of all arms "
+        "gets a turn, with the fallback on (1: never)")
 
 
 # ------------------------------------------------------------------ building them

@@ -66,7 +66,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from ..completion import Completion, RootOutcome, completion_extra, solve_root
+from ..completion import Completion, RootOutcome, completion_extra, composite_rrtconnect, solve_root
 from ..evaluator import Evaluator
 from ..problem import Outcome, Planner, Problem
 from ..result import SearchResult, Stats, Status
@@ -91,6 +91,8 @@ LowLevel = Callable[..., SearchResult]
 ExternalConflicts = Callable[[int, list, np.ndarray], list]
 # Of the time left when the fallback's turn comes, its share (CBS resumes after it).
 FALLBACK_SHARE = 0.5
+# Of the time left when the composite turn comes, its share (CBS resumes after it).
+COMPOSITE_SHARE = 0.75
 
 
 @dataclass
@@ -129,6 +131,8 @@ class CTNode:
     scan: FirstConflict | None = None  # high_level "incremental": the first, inherited
     # What produced an answer node: {"method": ...} and, for the fallback, why it ran.
     extra: dict = field(default_factory=dict)
+    # An answer found off the graphs (the composite turn): each arm's path as it is.
+    paths: list[np.ndarray] | None = None
 
     def configs(self) -> list[np.ndarray]:
         return [r.configs for r in self.results]
@@ -168,14 +172,19 @@ class ConflictBasedSearch(Planner):
         completion = Completion.from_settings(settings)
         roots: dict[int, RootOutcome] = {}
 
+        def resting(i: int) -> list[tuple[int, np.ndarray]]:
+            """The other arms at their starts and goals (the fallback's first try avoids them)."""
+            return [(k, q) for k in range(problem.num_arms) if k != i
+                    for q in (problem.starts[k], problem.goals[k])]
+
         def solve(i: int, constraints: ConstraintSet, until: float | None = None) -> SearchResult:
             # ``until``: an earlier deadline of the high level's (the prioritized turn).
             if not constraints and i not in roots:
                 # The root search of an arm: where the completion fallback may grow its graph.
                 out = roots[i] = solve_root(graphs[i], evaluator, i, self.low_level, eps=settings.eps,
                                             deadline=deadline, seed=settings.seed,
-                                            completion=completion, constraints=None,
-                                            wait_cost=wait_cost)
+                                            completion=completion, resting=resting(i),
+                                            constraints=None, wait_cost=wait_cost)
                 res = out.result
             else:
                 res = self.low_level(graphs[i], valid[i], eps=settings.eps,
@@ -189,11 +198,15 @@ class ConflictBasedSearch(Planner):
             return res
 
         status, best = Status.NO_SOLUTION, None
+        turns: dict = {}  # what a composite turn that found nothing did
         try:
-            status, best = self._search(problem, evaluator, settings, solve, stats, focal_w, deadline)
+            status, best = self._search(problem, evaluator, settings, solve, stats, focal_w, deadline,
+                                        turns)
         except OutOfTime:
             status = Status.TIMEOUT
         extra = completion_extra([roots[i] for i in sorted(roots)])
+        if best is None:
+            extra.update(turns)
         if best is None:
             if "reason" not in extra:
                 extra["reason"] = _ct_reason(status, stats, settings)
@@ -201,8 +214,11 @@ class ConflictBasedSearch(Planner):
                 solved = sum(out.result.solved for out in roots.values())
                 extra["reason"] += f" ({solved} of {problem.num_arms} arms had found a path)"
             return Outcome(status, stats=stats, extra=extra)
-        k = max(len(r.vertices) for r in best.results)
-        paths = [padded_configs(r.configs, k) for r in best.results]
+        if best.paths is not None:
+            paths = best.paths
+        else:
+            k = max(len(r.vertices) for r in best.results)
+            paths = [padded_configs(r.configs, k) for r in best.results]
         # The search objective: L1 plus the wait charge, what the CT minimises.
         extra.update({"objective": float(best.cost), "wait_cost": wait_cost})
         if focal_w:
@@ -210,10 +226,11 @@ class ConflictBasedSearch(Planner):
         extra.update(best.extra)
         return Outcome(Status.SOLVED, paths, stats, extra)
 
-    def _search(self, problem, evaluator, settings, solve, stats, focal_w, deadline):
+    def _search(self, problem, evaluator, settings, solve, stats, focal_w, deadline, turns):
         """Best-first search of the constraint tree; returns (status, CTNode or None).
 
-        The node's ``extra`` says which method produced it (and why the fallback ran).
+        The node's ``extra`` says which method produced it (and why the fallback ran);
+        ``turns`` gets the record of a composite turn that found nothing.
         """
         opts = settings
         ctx = _Context(solve, PairMemo(evaluator), deadline, opts.high_level)
@@ -241,7 +258,9 @@ class ConflictBasedSearch(Planner):
         # Many arms: prioritized planning right after the root (see the module doc).
         many = 0 < opts.prioritized_from_arms <= n
         ct_bound = 1 if many else opts.prioritized_ct_nodes
-        ctx.until = started + opts.prioritized_after * settings.time_limit if pending else None
+        # The composite turn (RRT-Connect for all arms at once) after the prioritized one.
+        composite_at = self._composite_at(problem, settings, started)
+        ctx.until = started + opts.prioritized_after * settings.time_limit if pending else composite_at
         try:
             while open_list:
                 if time.perf_counter() > deadline:
@@ -252,7 +271,7 @@ class ConflictBasedSearch(Planner):
                     status, found = self._expand(node, open_list, tie, evaluator, focal_w, ctx,
                                                  max_nodes, stats)
                 except OutOfTime:
-                    if not (pending and ctx.interrupted()):
+                    if not ((pending or composite_at is not None) and ctx.interrupted()):
                         raise
                     # The fallback's time came in the middle of this node: it is
                     # expanded again afterwards, so CBS loses nothing.
@@ -277,7 +296,15 @@ class ConflictBasedSearch(Planner):
                                     f"{opts.prioritized_after:g} of the time limit")
                     ctx.until = now + FALLBACK_SHARE * (deadline - now)
                     found = self._fallback(node, ctx, settings, ctx.until, trigger)
-                    ctx.until = None
+                    ctx.until = composite_at
+                    if found is not None:
+                        return Status.SOLVED, found
+                now = time.perf_counter()
+                if not pending and composite_at is not None and now >= composite_at:
+                    composite_at = ctx.until = None  # once: afterwards CBS goes on alone
+                    found = self._composite(problem, evaluator, settings,
+                                            now + COMPOSITE_SHARE * (deadline - now), now - started,
+                                            turns)
                     if found is not None:
                         return Status.SOLVED, found
             return Status.NO_SOLUTION, None
@@ -375,6 +402,33 @@ class ConflictBasedSearch(Planner):
                       sum(r.cost for r in found.results),
                       extra={"method": "prioritized", **info, "priority_order": found.order,
                              "priority_orders_tried": found.orders_tried})
+
+    def _composite_at(self, problem: Problem, settings: CBSSettings, started: float) -> float | None:
+        """When the composite turn comes (None: never). Not among moving obstacles,
+        which RRT-Connect in the composite space does not see."""
+        if (settings.composite_after >= 1 or problem.num_arms < 2
+                or self.external_conflicts is not None
+                or Completion.from_settings(settings).method == "off"):
+            return None
+        return started + settings.composite_after * settings.time_limit
+
+    @staticmethod
+    def _composite(problem: Problem, evaluator: Evaluator, settings: CBSSettings, until: float,
+                   after: float, turns: dict) -> CTNode | None:
+        """RRT-Connect in the composite space until ``until`` (:func:`composite_rrtconnect`);
+        None (and its record in ``turns``) when it finds no path."""
+        t0 = time.perf_counter()
+        info: dict = {}
+        paths = composite_rrtconnect(evaluator, problem.starts, problem.goals, seed=settings.seed,
+                                     until=until, info=info)
+        info = {"composite_trigger": f"{after:.3f} s >= composite_after = "
+                                     f"{settings.composite_after:g} of the time limit",
+                "composite_time_s": round(time.perf_counter() - t0, 4), "composite": info}
+        if paths is None:
+            turns.update(info)
+            return None
+        cost = float(sum(np.abs(np.diff(p, axis=0)).sum() for p in paths))
+        return CTNode((), (), cost, extra={"method": "composite rrtconnect", **info}, paths=paths)
 
     def _external(self, node: CTNode) -> dict[int, ConstraintSet]:
         """New constraint sets for the arms whose paths have external conflicts."""

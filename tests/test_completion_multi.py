@@ -1,0 +1,98 @@
+"""Completion among several arms: the fallback's path clear of the other arms at rest,
+and the composite RRT-Connect turn, whose answer is certified like any other."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from independent import assert_dense_valid, assert_plan_shape
+
+from lazymapf.completion import Completion, composite_rrtconnect, solve_root
+from lazymapf.evaluator import Evaluator
+from lazymapf.multi.conflicts import first_conflict
+from lazymapf.planners import make_planner
+from lazymapf.problem import Problem, certify_answer
+from lazymapf.roadmap import QueryGraph, Roadmap
+from lazymapf.search import leastar
+from lazymapf.settings import CBSSettings
+from lazymapf.world import World, make_obstacle, se3
+
+
+def pose(j0, j1=0.6, j3=-1.6):
+    """A Panda configuration: base yaw j0, shoulder j1, elbow j3."""
+    return np.array([j0, j1, 0.0, j3, 0.0, 2.2, 0.8])
+
+
+@pytest.fixture(scope="module")
+def tight_swap(panda):
+    """Two facing Pandas 0.8 m apart swap sides: each direct sweep hits the other arm
+    at its start and at its goal."""
+    world = World([(panda, se3([-0.4, 0, 0])), (panda, se3([0.4, 0, 0], [0, 0, np.pi]))], [])
+    problem = Problem(world, [pose(1.2), pose(1.2)], [pose(-1.2), pose(-1.2)])
+    ev = Evaluator(world)
+    s, g = problem.starts, problem.goals
+    assert not any(ev.arms_apart(0, s[0], g[0], 1, q, q) for q in (s[1], g[1]))
+    return problem
+
+
+def test_fallback_path_is_clear_of_the_other_arm_at_rest(tight_swap):
+    # A one-vertex roadmap whose vertex puts arm 0's hand in a ball behind it: every
+    # roadmap path of arm 0 (start and goal farther apart than the radius) passes it.
+    tiny = Roadmap.from_edges(np.array([pose(2.8)]), np.zeros((0, 2)), meta={"radius": 0.5})
+    ball = make_obstacle("sphere", se3([-1.1, 0.2, 0.28]), radius=0.06)
+    p = Problem(World([(a.robot, a.base) for a in tight_swap.world.arms], [ball]),
+                tight_swap.starts, tight_swap.goals)
+    ev = Evaluator(p.world, certified=True)
+    assert not ev.config_valid(0, tiny.vertices[0])
+    rest = [(1, p.starts[1]), (1, p.goals[1])]
+    graph = QueryGraph(tiny, [p.starts[0], p.goals[0]])
+    out = solve_root(graph, ev, 0, leastar, deadline=float("inf"), completion=Completion(), resting=rest)
+    assert out.result.solved and out.fallback["trigger"] == "proved"
+    assert out.fallback["clear_of_resting"] is True
+    configs = out.result.configs
+    for a, b in zip(configs[:-1], configs[1:]):
+        assert ev.motion_valid(0, a, b)
+        for k, r in rest:
+            assert ev.arms_apart(0, a, b, k, r, r)
+
+
+def test_composite_rrtconnect_hands_over_a_certified_answer(tight_swap):
+    p = tight_swap
+    ev = Evaluator(p.world, certified=True)
+    info: dict = {}
+    with ev.screening():
+        paths = composite_rrtconnect(ev, p.starts, p.goals, seed=0, until=float("inf"), info=info)
+    assert paths is not None and info["attempts"] >= 1
+    assert len({len(q) for q in paths}) == 1
+    for i, q in enumerate(paths):
+        assert np.array_equal(q[0], p.starts[i]) and np.array_equal(q[-1], p.goals[i])
+    # Certified already: certifying the answer as the deferred path does finds every
+    # motion and pair in the caches, nothing left to evaluate.
+    before = ev.stats()
+    assert certify_answer(ev, paths)
+    after = ev.stats()
+    assert after.edge_evaluations == before.edge_evaluations
+    assert after.pair_checks == before.pair_checks
+    assert first_conflict(Evaluator(p.world, certified=True), paths) is None
+
+
+def plan(problem, roadmap, time_limit=60.0, **options):
+    ev = Evaluator(problem.world, certified=True)
+    planner = make_planner("cbls", [roadmap] * problem.num_arms)
+    return planner.plan(problem, ev, CBSSettings(time_limit=time_limit, **options)), ev
+
+
+def test_the_composite_turn_answers_when_cbs_has_not(tight_swap, panda_roadmap):
+    # The turn at once (a tiny share of the limit) and no prioritized turn before it:
+    # the root has a conflict, so the composite turn comes after the first CT node.
+    res, ev = plan(tight_swap, panda_roadmap, composite_after=1e-6, prioritized=False)
+    assert res.extra["method"] == "composite rrtconnect", res.extra
+    assert "composite_trigger" in res.extra and res.extra["composite"]["attempts"] >= 1
+    assert_plan_shape(tight_swap, res)
+    assert_dense_valid(tight_swap.world, res, ev.resolution)
+    assert res.certified
+    # Never without the fallback, nor with composite_after = 1 (CBS alone may not
+    # finish in the short limit here; it must not hand over to the composite turn).
+    for options in ({"fallback": False, "composite_after": 1e-6}, {"composite_after": 1.0}):
+        res, _ = plan(tight_swap, panda_roadmap, prioritized=False, time_limit=2.0, **options)
+        assert "composite_trigger" not in res.extra and res.extra.get("method") != "composite rrtconnect"
