@@ -17,6 +17,7 @@ import argparse
 import json
 import statistics
 import time
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
@@ -25,6 +26,7 @@ from lazymapf.bench.runner import generate_scenes
 from lazymapf.bench.suite import SceneSpec
 from lazymapf.evaluator import Evaluator
 from lazymapf.planners import make_planner
+from lazymapf.problem import Problem
 from lazymapf.roadmap import RoadmapParams, get_roadmap
 from lazymapf.scene import load_scene
 from lazymapf.validate import dense_contacts
@@ -35,14 +37,42 @@ SETS = {
     "shipped": sorted(str(p) for d in HERE.glob("scenes/[sw]*") for p in sorted(d.glob("scene_q0[0-2].toml")))
     + sorted(str(p) for p in (HERE.parent / "lazymapf" / "scenes").glob("three_pandas.toml")),
 }
+# Mixed-robot rings and rows (issue 17's cells): the first two queries of each.
+MIXED = sorted(str(p) for d in HERE.glob("scenes/r*-*xmixed-*") for p in sorted(d.glob("scene_q0[0-1].toml")))
 TABLETOP = [SceneSpec(generate="tabletop", robot=r, boxes=b, queries=3, seed=600 + 10 * k + b)
             for k, r in enumerate(("panda", "ur5", "xarm7", "iiwa14")) for b in (4, 8, 12)]
+
+
+def walked(scene, steps: int = 12, step: float = 0.5, seed: int = 0):
+    """The scene with every arm's goal replaced by the end of a seeded random walk of all
+    arms at once from their starts: ``steps`` straight composite motions of at most
+    ``step`` rad per joint, each certified free (arms, obstacles and every pair), so
+    the query has a known path (the walk)."""
+    world = scene.world
+    ev = Evaluator(world, certified=True)
+    rng = np.random.default_rng(seed)
+    lower = np.concatenate([a.robot.lower for a in world.arms])
+    upper = np.concatenate([a.robot.upper for a in world.arms])
+    q = np.concatenate(scene.problem.starts)
+    for _ in range(steps):
+        for _ in range(200):
+            nxt = np.clip(q + rng.uniform(-step, step, size=q.shape), lower, upper)
+            if ev.composite_config_valid(nxt) and ev.composite_motion_valid(q, nxt):
+                q = nxt
+                break
+    problem = Problem(world, scene.problem.starts, world.split(q))
+    return replace(scene, problem=problem)
 
 
 def scenes_of(name: str):
     if name == "tabletop":
         return [(f"tabletop-{s.robot}-b{s.boxes}/q{q}", sc) for s in TABLETOP
                 for q, sc in enumerate(generate_scenes(s))]
+    if name == "mixed":
+        return [(str(Path(p).relative_to(HERE.parent)), load_scene(p)) for p in MIXED]
+    if name == "walked":  # mixed cells, queries with a known path
+        return [(str(Path(p).relative_to(HERE.parent)).replace("scene_", "walk_"), walked(load_scene(p)))
+                for p in MIXED]
     return [(str(Path(p).relative_to(HERE.parent)), load_scene(p)) for p in SETS[name]]
 
 
@@ -61,7 +91,9 @@ def run_one(scene, run: str, n: int, time_limit: float, recheck: bool, roadmaps:
                 roadmaps[key] = get_roadmap(arm.robot, RoadmapParams.for_robot(arm.robot, n=n), progress=False)
             rms.append(roadmaps[key])
         planner = make_planner("leastar" if world.num_arms == 1 else "cbls", rms)
-        settings = planner.settings_type(eps=eps, time_limit=time_limit, fallback=run)
+        method, _, after = run.partition("-")  # "rrtconnect-50": fallback_after = 50
+        extra = {"fallback_after": int(after)} if after else {}
+        settings = planner.settings_type(eps=eps, time_limit=time_limit, fallback=method, **extra)
     t = time.perf_counter()
     plan = planner.plan(scene.problem, ev, settings)
     wall = time.perf_counter() - t
@@ -105,9 +137,12 @@ def table(rows: list[dict], columns: list[tuple[str, int]]) -> str:
 
 def main() -> None:
     ap = argparse.ArgumentParser()
-    ap.add_argument("--sets", default="hard", help="comma list of: hard, shipped, tabletop")
+    ap.add_argument("--sets", default="hard",
+                    help="comma list of: hard, shipped, tabletop, mixed (rings and rows of mixed "
+                         "robots), walked (those cells, goals at the end of a certified random walk)")
     ap.add_argument("--n", default="10000", help="comma list of roadmap sizes")
-    ap.add_argument("--runs", default="off,rrtconnect,rrt", help="fallback methods (off, rrtconnect, densify) and rrt")
+    ap.add_argument("--runs", default="off,rrtconnect,rrt",
+                    help="fallback methods (off, rrtconnect, densify; METHOD-K: fallback_after K) and rrt")
     ap.add_argument("--time-limit", type=float, default=15.0)
     ap.add_argument("--recheck", action="store_true", help="dense re-check of every answer")
     ap.add_argument("--only", default="", help="run only the scenes whose label contains this")

@@ -29,11 +29,12 @@ steps instead:
    expands about twice the vertices LEA* checks motions out of, so it
    reaches the bound sooner: with it, CBS and CBLS may answer one query on
    different graphs (``suspect_after=None`` keeps them equal). The default
-   is twice the median of what the root searches that the roadmap connects
-   need on the hard scenes (25; two in three need at most 50, see
-   benchmarks/README.md, issue 15): those are answered exactly as without
-   the fallback, the rest get RRT-Connect's help after a bounded effort
-   instead of spending the time limit.
+   covers 51 of the 54 root searches the roadmap connects on the hard scenes
+   (screened, as deferred certification searches: median 20 vertices, 90 %
+   at most 104; see benchmarks/README.md, issue 15): those are answered
+   exactly as without the fallback, the rest get RRT-Connect's help after a
+   bounded effort (about 0.3 s of screened search) instead of spending the
+   time limit.
    A search that stops short is followed by a test for a **wall**
    (:mod:`lazymapf.walls`): a joint value between the start's and the goal's
    at which a link always meets an obstacle, whatever the other joints do
@@ -90,14 +91,14 @@ if TYPE_CHECKING:  # the command line imports FALLBACKS without the collision st
 
 FALLBACKS = ("rrtconnect", "densify", "off")
 # Vertices a root search may expand before it is suspected to be stuck (step 3).
-DEFAULT_SUSPECT_AFTER = 50
+DEFAULT_SUSPECT_AFTER = 150
 # Motion checks of the rrtconnect fallback before the wall test (step 3b).
 DEFAULT_WALL_AFTER = 256
 # Motion checks the rrtconnect fallback of one arm among others spends looking for a
 # path clear of them at their starts and goals (Completion._rrtconnect).
 CLEAR_AFTER = 1024
-# Halvings of a composite RRT-Connect step whose certificate fails (composite_rrtconnect).
-COMPOSITE_SPLIT_DEPTH = 3
+# Halvings of a motion whose certificate fails (_Root.certified_path, composite_rrtconnect).
+SPLIT_DEPTH = 3
 
 
 @dataclass(frozen=True)
@@ -261,6 +262,8 @@ def solve_root(graph: QueryGraph, evaluator: Evaluator, arm: int, search: Callab
     except OutOfTime:  # the clock, read before a motion check, stopped a search
         out = RootOutcome(SearchResult(Status.TIMEOUT), root.timeout_reason(), root.info)
     out.result.stats = root.stats
+    if root.splits and out.fallback:
+        out.fallback["splits"] = root.splits
     return out
 
 
@@ -281,20 +284,60 @@ class _Root:
         self.why: str | None = None  # why the roadmap alone failed, once known
         self.wall_reason: str | None = None  # the proof of no path, once a wall is found
         self.resting: list[tuple[int, np.ndarray]] = []  # the other arms at rest (solve_root)
+        self.splits = 0  # motions halved because their certificate failed
 
     def run(self, budget: int | None, until: float | None = None) -> tuple[SearchResult, _Recorder]:
         """One search of at most ``budget`` expanded vertices (``TIMEOUT`` when it stops
         there, or at ``until``); past the deadline, OutOfTime."""
         rec = _Recorder(self.valid, self.evaluator, budget)
-        try:
-            res = self.search(self.graph, rec, eps=self.eps, deadline=until or self.deadline,
-                              **self.search_kw)
-        except _Suspected:
-            return SearchResult(Status.TIMEOUT), rec
-        self.stats.add(res.stats)
-        if res.status is Status.TIMEOUT and (until is None or time.perf_counter() >= self.deadline):
-            raise OutOfTime  # the search's own periodic clock saw the deadline
-        return res, rec
+        while True:
+            try:
+                res = self.search(self.graph, rec, eps=self.eps, deadline=until or self.deadline,
+                                  **self.search_kw)
+            except _Suspected:
+                return SearchResult(Status.TIMEOUT), rec
+            self.stats.add(res.stats)
+            if res.status is Status.TIMEOUT and (until is None or time.perf_counter() >= self.deadline):
+                raise OutOfTime  # the search's own periodic clock saw the deadline
+            if not res.solved:
+                return res, rec
+            # A failed certificate is a collision from then on: the search goes on (its
+            # budget counts new evaluations only, so the replay is free).
+            path = self.certified_path(res.vertices)
+            if path is not None:
+                return (res if path == res.vertices else _chain_result(self.graph, path)), rec
+
+    def certified_path(self, vertices: list[int]) -> list[int] | None:
+        """While the evaluator screens (deferred certification): certify a path's motions
+        now, here, where a failure costs one more search of this arm, not a new round
+        of the whole plan (a goal whose every attaching edge passes the samples but not
+        the certificate took 6 such rounds: hard-1xxarm7 q05). A motion that fails is
+        halved (its midpoint a new query-graph vertex), up to :data:`SPLIT_DEPTH`
+        times, as shorter motions get tighter certificates. Returns the path with the
+        midpoints it took, or None when a piece still fails. With the fallback off the
+        graph stays the roadmap's and certification is left to the whole plan."""
+        if not self.evaluator.screening_active or self.completion.method == "off":
+            return vertices
+        out = [vertices[0]]
+        with self.evaluator.certifying():
+            for u, v in zip(vertices[:-1], vertices[1:]):
+                more = [v] if u == v else self._certified_motion(u, v, SPLIT_DEPTH)
+                if more is None:
+                    return None
+                out += more
+        return out
+
+    def _certified_motion(self, u: int, v: int, depth: int) -> list[int] | None:
+        if self.valid(u, v):
+            return [v]
+        a, b = self.graph.config(u), self.graph.config(v)
+        if depth == 0 or np.abs(b - a).max() < 2 * self.evaluator.resolution:
+            return None
+        mid = self.graph.augment(0.5 * (a + b)[None, :], [(u, -1), (-1, v)])[0]
+        self.splits += 1
+        first = self._certified_motion(u, mid, depth - 1)
+        second = self._certified_motion(mid, v, depth - 1) if first is not None else None
+        return None if second is None else first + second
 
     def timeout_reason(self) -> str:
         """Why the clock stopped this root search, for a ``TIMEOUT`` outcome."""
@@ -434,7 +477,11 @@ class _Root:
         # long when the sampled path is long: bounded, else the path as sampled.
         res = self.run(self.completion.suspect_after)[0]
         if not res.solved:
-            res = _chain_result(self.graph, chain)
+            path = self.certified_path(chain)
+            if path is None:
+                self.info["answer"] = "sampled path failed its certificate"
+                return SearchResult(Status.NO_SOLUTION)
+            res = _chain_result(self.graph, path)
             self.info["answer"] = "sampled path"
         return res
 
@@ -497,11 +544,15 @@ def _rrt_augment(graph: QueryGraph, evaluator: Evaluator, arm: int, seed: int, u
     the arm's ``config_valid`` and ``motion_valid`` unless others are given."""
     robot = evaluator.world.arms[arm].robot
     start, goal = graph.start, graph.goal
-    out = rrt_connect(robot.lower, robot.upper, graph.config(start), graph.config(goal),
-                      state_valid or (lambda q: evaluator.config_valid(arm, q)),
-                      motion_valid or (lambda a, b: evaluator.motion_valid(arm, a, b)),
-                      seed=seed * 1009 + arm, deadline=until, pause_after=pause_after,
-                      on_pause=on_pause)
+    # Certified checks even while the evaluator screens: RRT-Connect then builds its
+    # path of motions that certify (under screening, a goal in a tight spot drew
+    # motions whose samples are free and whose certificates fail, halves included).
+    with evaluator.certifying():
+        out = rrt_connect(robot.lower, robot.upper, graph.config(start), graph.config(goal),
+                          state_valid or (lambda q: evaluator.config_valid(arm, q)),
+                          motion_valid or (lambda a, b: evaluator.motion_valid(arm, a, b)),
+                          seed=seed * 1009 + arm, deadline=until, pause_after=pause_after,
+                          on_pause=on_pause)
     info["rrt"] = {k: out.info[k] for k in ("tree_vertices", "motion_checks", "paused_after")
                    if k in out.info}
     if not out.solved:
@@ -536,22 +587,17 @@ def completion_extra(outcomes: list[RootOutcome]) -> dict:
 
 
 def composite_rrtconnect(evaluator: Evaluator, starts: list[np.ndarray], goals: list[np.ndarray],
-                         *, seed: int, until: float, info: dict,
-                         split_depth: int = COMPOSITE_SPLIT_DEPTH) -> list[np.ndarray] | None:
+                         *, seed: int, until: float, info: dict) -> list[np.ndarray] | None:
     """All arms at once: RRT-Connect in the composite joint space, as the baseline plans,
     returning one (K, dof_i) path per arm (every arm moving on every step) or None.
 
     States are checked by ``composite_config_valid``; a motion by the checks a
     CBS answer is judged by: each moving arm's ``motion_valid`` and
-    ``arms_apart`` for every pair of arms that can touch, on their caches
-    (screened while the evaluator screens). A path found is certified at once
-    (:meth:`Evaluator.certifying`): a step whose certificate fails is halved,
-    up to ``split_depth`` times (the halves are the same straight motion, and
-    shorter motions get tighter certificates); a piece that still fails is a
-    collision from then on, and RRT-Connect runs again with the next seed,
-    until ``until``. So the answer is certified like any other, and the
-    deferred certification of the whole answer finds it in the caches.
-    ``info`` gets ``attempts``, ``motion_checks`` and ``splits``.
+    ``arms_apart`` for every pair of arms that can touch, on their caches,
+    certified even while the evaluator screens (:meth:`Evaluator.certifying`).
+    So the answer is certified like any other, and the deferred certification
+    of the whole answer finds it in the caches. ``info`` gets RRT-Connect's
+    ``motion_checks`` and ``tree_vertices``.
     """
     world = evaluator.world
     dofs = world.dofs
@@ -570,33 +616,10 @@ def composite_rrtconnect(evaluator: Evaluator, starts: list[np.ndarray], goals: 
                 return False
         return all(evaluator.arms_apart(i, a[i], b[i], k, a[k], b[k]) for i, k in pairs)
 
-    def certified(q0: np.ndarray, q1: np.ndarray, depth: int) -> list[np.ndarray] | None:
-        """States after ``q0`` up to ``q1`` whose steps certify, or None."""
-        if step_free(q0, q1):
-            return [q1]
-        if depth == 0 or time.perf_counter() >= until:
-            return None
-        info["splits"] = info.get("splits", 0) + 1
-        mid = 0.5 * (q0 + q1)
-        first = certified(q0, mid, depth - 1)
-        second = certified(mid, q1, depth - 1) if first is not None else None
-        return None if second is None else first + second
-
-    info.update(attempts=0, motion_checks=0)
-    while time.perf_counter() < until:
+    with evaluator.certifying():
         out = rrt_connect(lower, upper, start, goal, evaluator.composite_config_valid, step_free,
-                          seed=seed * 7919 + info["attempts"], deadline=until)
-        info["attempts"] += 1
-        info["motion_checks"] += out.info.get("motion_checks", 0)
-        if not out.solved:
-            return None
-        states = [out.states[0]]
-        with evaluator.certifying():
-            for q0, q1 in zip(out.states[:-1], out.states[1:]):
-                more = certified(q0, q1, split_depth)
-                if more is None:
-                    break
-                states += more
-            else:
-                return [np.ascontiguousarray(p) for p in np.split(np.array(states), cuts, axis=1)]
-    return None
+                          seed=seed, deadline=until)
+    info.update({k: out.info[k] for k in ("motion_checks", "tree_vertices") if k in out.info})
+    if not out.solved:
+        return None
+    return [np.ascontiguousarray(p) for p in np.split(out.states, cuts, axis=1)]

@@ -62,7 +62,7 @@ def test_composite_rrtconnect_hands_over_a_certified_answer(tight_swap):
     info: dict = {}
     with ev.screening():
         paths = composite_rrtconnect(ev, p.starts, p.goals, seed=0, until=float("inf"), info=info)
-    assert paths is not None and info["attempts"] >= 1
+    assert paths is not None and info["motion_checks"] >= 1
     assert len({len(q) for q in paths}) == 1
     for i, q in enumerate(paths):
         assert np.array_equal(q[0], p.starts[i]) and np.array_equal(q[-1], p.goals[i])
@@ -87,7 +87,7 @@ def test_the_composite_turn_answers_when_cbs_has_not(tight_swap, panda_roadmap):
     # the root has a conflict, so the composite turn comes after the first CT node.
     res, ev = plan(tight_swap, panda_roadmap, composite_after=1e-6, prioritized=False)
     assert res.extra["method"] == "composite rrtconnect", res.extra
-    assert "composite_trigger" in res.extra and res.extra["composite"]["attempts"] >= 1
+    assert "composite_trigger" in res.extra and res.extra["composite"]["motion_checks"] >= 1
     assert_plan_shape(tight_swap, res)
     assert_dense_valid(tight_swap.world, res, ev.resolution)
     assert res.certified

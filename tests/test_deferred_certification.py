@@ -174,3 +174,23 @@ def test_prepared_certificates_give_the_same_answers(roadmaps):
     a, b = lazy.stats(), built.stats()
     assert (a.edge_evaluations, a.pair_checks, a.config_checks) == (b.edge_evaluations, b.pair_checks,
                                                                     b.config_checks)
+
+
+def test_with_the_fallback_a_failed_certificate_costs_a_search_not_a_round(roadmaps):
+    """With the completion fallback on (the default), a root search certifies its own
+    answer (lazymapf.completion: ``certified_path``): where the coarse screen lets
+    through motions whose certificates fail (rounds > 1 above, fallback off), the
+    plan needs one round, and its answer is certified all the same."""
+    resolution, rounds = 0.2, {}
+    for world, roadmap, start, goal in single_arm_cases(roadmaps):
+        problem = Problem(world, [start], [goal])
+        for fallback in ("off", "rrtconnect"):
+            ev = Evaluator(world, resolution=resolution, certified=True)
+            settings = SearchSettings(resolution=resolution, fallback=fallback, time_limit=60.0)
+            plan = make_planner("leastar", [roadmap]).plan(problem, ev, settings)
+            if plan.solved:
+                rounds.setdefault(fallback, []).append(plan.extra["certification_rounds"])
+                if fallback != "off":
+                    assert_certified(world, plan, resolution)
+    assert max(rounds["off"]) > 1
+    assert set(rounds["rrtconnect"]) == {1}
