@@ -42,9 +42,10 @@ steps instead:
    found is a proof: ``no_solution``, with the joint and the link named.
    The test costs up to a second or two on 6-7 DoF arms among many boxes,
    while RRT-Connect (the default fallback) finds most paths in a few hundred
-   motion checks: it runs first and pauses after ``wall_after`` checks
-   (default :data:`DEFAULT_WALL_AFTER`; a count, like ``suspect_after``) for
-   the test, and its trees grow on only if there is no wall.
+   motion checks: after a suspected failure it runs first and pauses after
+   ``wall_after`` checks (default :data:`DEFAULT_WALL_AFTER`; a count, like
+   ``suspect_after``) for the test, and its trees grow on only if there is
+   no wall. After a proved failure (no path on the graph) the test comes first.
 4. **Fallback.** The arm's query graph grows and the search runs again on
    it with the time left. ``rrtconnect`` (the default): OMPL RRT-Connect in
    the arm's joint space, on the same evaluator (states: ``config_valid``,
@@ -61,6 +62,16 @@ steps instead:
    goal), in boxes that grow each round. After a suspected failure the
    fallback gets at most ``fallback_share`` of the time left and the search
    then continues on whatever graph it has; after a proved one it gets all.
+
+Among other arms (CBS/CBLS pass them as ``resting``), the rrtconnect fallback
+first looks for a path clear of them at their starts and goals, which CBS can
+let the arm take while they wait; and while the plan screens (deferred
+certification) a root search certifies its own answer, halving a motion whose
+certificate fails, so that a failure costs one more search of this arm, not
+a new round of the whole plan. RRT-Connect itself runs on certified checks.
+When CBS/CBLS find no answer on the grown graphs, :func:`composite_rrtconnect`
+(RRT-Connect in the composite space of all arms) gets a turn
+(``composite_after``, :mod:`lazymapf.multi.cbs`).
 
 When the deadline passes inside any step, the outcome is a timeout whose
 reason names the arm (:func:`solve_root` never lets the clock's
@@ -97,7 +108,7 @@ DEFAULT_WALL_AFTER = 256
 # Motion checks the rrtconnect fallback of one arm among others spends looking for a
 # path clear of them at their starts and goals (Completion._rrtconnect).
 CLEAR_AFTER = 1024
-# Halvings of a motion whose certificate fails (_Root.certified_path, composite_rrtconnect).
+# Halvings of a motion whose certificate fails (_Root.certified_path).
 SPLIT_DEPTH = 3
 
 
@@ -285,6 +296,7 @@ class _Root:
         self.wall_reason: str | None = None  # the proof of no path, once a wall is found
         self.resting: list[tuple[int, np.ndarray]] = []  # the other arms at rest (solve_root)
         self.splits = 0  # motions halved because their certificate failed
+        self.wall_tested = False
 
     def run(self, budget: int | None, until: float | None = None) -> tuple[SearchResult, _Recorder]:
         """One search of at most ``budget`` expanded vertices (``TIMEOUT`` when it stops
@@ -314,9 +326,10 @@ class _Root:
         the certificate took 6 such rounds: hard-1xxarm7 q05). A motion that fails is
         halved (its midpoint a new query-graph vertex), up to :data:`SPLIT_DEPTH`
         times, as shorter motions get tighter certificates. Returns the path with the
-        midpoints it took, or None when a piece still fails. With the fallback off the
-        graph stays the roadmap's and certification is left to the whole plan."""
-        if not self.evaluator.screening_active or self.completion.method == "off":
+        midpoints it took, or None when a piece still fails. Only once the fallback
+        has run: a search the roadmap answers alone is answered exactly as with the
+        fallback off, its certification left to the whole plan."""
+        if not self.evaluator.screening_active or not self.info:
             return vertices
         out = [vertices[0]]
         with self.evaluator.certifying():
@@ -384,9 +397,10 @@ class _Root:
                         if proved else f"{who}: no roadmap path found within "
                                        f"{completion.suspect_after} expanded vertices")
         # 3b: a joint value every path crosses where a link always meets an obstacle (a
-        # UR5's upper arm in the floor): a proof. RRT-Connect, which mostly finds a
-        # path within a few hundred motion checks when there is one, tries first.
-        if completion.method != "rrtconnect" and self.walled():
+        # UR5's upper arm in the floor): a proof, first when the roadmap proved there
+        # is no path on it. After a suspected failure RRT-Connect, which mostly finds
+        # a path within a few hundred motion checks when there is one, tries first.
+        if (completion.method != "rrtconnect" or proved) and self.walled():
             return done(SearchResult(Status.NO_SOLUTION), self.wall_reason)
         if not fallback:
             return done(SearchResult(Status.NO_SOLUTION), self.why + "; fallback is off")
@@ -422,6 +436,7 @@ class _Root:
 
         graph = self.graph
         start, goal = graph.config(graph.start), graph.config(graph.goal)
+        self.wall_tested = True
         wall = find_wall(self.evaluator.world, self.arm, start, goal, self.deadline)
         if wall is None:
             return False
@@ -431,17 +446,20 @@ class _Root:
     def _rrtconnect(self, until: float) -> SearchResult:
         """RRT-Connect's path added to the graph, then the search on the grown graph.
 
-        RRT-Connect pauses after ``wall_after`` motion checks for the wall test
-        and goes on, on the same trees, only if it finds no wall. With other
-        arms (``resting``), those first checks look for a path clear of them at
-        their starts and goals: CBS can then let this arm pass while they wait,
-        or after they arrived, where a path through them leaves conflicts a
-        thin query graph cannot resolve (hard-3xmixed q01: a UR5 whose start
-        attaches to no roadmap edge, 2273 CT nodes in 60 s). Without such a
-        path (or a wall), any path, on new trees."""
-        ev, arm, after, info = self.evaluator, self.arm, self.completion.wall_after, self.info
+        Unless the wall test ran already, RRT-Connect pauses after ``wall_after``
+        motion checks for it and goes on, on the same trees, only if it finds no
+        wall. With other arms (``resting``), the first checks look for a path
+        clear of them at their starts and goals: CBS can then let this arm pass
+        while they wait, or after they arrived, where a path through them leaves
+        conflicts a thin query graph cannot resolve (hard-3xmixed q01: a UR5
+        whose start attaches to no roadmap edge, 2273 CT nodes in 60 s). Each
+        such check also checks the arm against every resting arm it can touch,
+        so the pause comes after ``wall_after`` checks of either kind. Without
+        such a path (or a wall), any path, on new trees."""
+        ev, arm, info = self.evaluator, self.arm, self.info
+        after = None if self.wall_tested else self.completion.wall_after
         if self.resting:
-            resting = self.resting
+            resting = [(k, r) for k, r in self.resting if ev.arms_can_touch(arm, k)]
 
             def clear(q) -> bool:
                 return ev.config_valid(arm, q) and all(ev.pair_config_valid(arm, q, k, r)
@@ -451,20 +469,18 @@ class _Root:
                 return ev.motion_valid(arm, a, b) and all(ev.arms_apart(arm, a, b, k, r, r)
                                                           for k, r in resting)
 
-            walled = []  # the wall test, at the first pause (a no-path proof ends the try)
-
             def on_pause() -> bool:
-                if walled:
-                    return False  # the second pause: no clear path within CLEAR_AFTER checks
-                walled.append(self.walled())
-                return not walled[0]
+                if self.wall_tested:
+                    return False  # no clear path within CLEAR_AFTER checks
+                return not self.walled()
 
-            chain = _rrt_augment(self.graph, ev, arm, self.seed, until, info,
-                                 [after, max(after, CLEAR_AFTER)], on_pause, clear, clear_motion)
+            pauses = [CLEAR_AFTER] if after is None else sorted([after // (1 + len(resting)), CLEAR_AFTER])
+            chain = _rrt_augment(self.graph, ev, arm, self.seed, until, info, pauses, on_pause,
+                                 clear, clear_motion)
             info["clear_of_resting"] = chain is not None
             if chain is None and not self.wall_reason:
                 info["rrt_clear"] = info.pop("rrt")
-                if not walled and self.walled():  # the try ended before its first pause
+                if not self.wall_tested and self.walled():  # the try ended before its pause
                     return SearchResult(Status.NO_SOLUTION)
                 chain = _rrt_augment(self.graph, ev, arm, self.seed, until, info)
         else:

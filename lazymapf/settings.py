@@ -248,9 +248,10 @@ class CBSSettings(SearchSettings):
     ``high_level``, ``prioritized``, ``prioritized_ct_nodes``, ``prioritized_after``,
     ``prioritized_from_arms`` and ``prioritized_searches``:
     how the constraint tree is searched and when and how prioritized planning is tried
-    (see :mod:`lazymapf.multi.cbs`; with ``prioritized=False`` every answer at
-    eps = 1 is optimal). ``composite_after``: when RRT-Connect in the composite
-    space of all arms gets its turn (with ``fallback`` on; 1: never).
+    (see :mod:`lazymapf.multi.cbs`). ``composite_after``: when RRT-Connect in
+    the composite space of all arms gets its turn (with ``fallback`` on; 1:
+    never). With ``prioritized=False`` and ``composite_after=1`` every answer
+    at eps = 1 is optimal.
     """
 
     focal_w: float | None = setting(None, optional(within(1, limits.MAX_EPS)),

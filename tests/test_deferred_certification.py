@@ -176,19 +176,21 @@ def test_prepared_certificates_give_the_same_answers(roadmaps):
                                                                     b.config_checks)
 
 
-def test_with_the_fallback_a_failed_certificate_costs_a_search_not_a_round(roadmaps):
-    """With the completion fallback on (the default), a root search certifies its own
+def test_after_the_fallback_a_failed_certificate_costs_a_search_not_a_round(roadmaps):
+    """Once the completion fallback has grown its graph, a root search certifies its own
     answer (lazymapf.completion: ``certified_path``): where the coarse screen lets
     through motions whose certificates fail (rounds > 1 above, fallback off), the
-    plan needs one round, and its answer is certified all the same."""
+    plan needs one round, and its answer is certified all the same. The fallback
+    runs at once here (``fallback_after = 1``)."""
     resolution, rounds = 0.2, {}
     for world, roadmap, start, goal in single_arm_cases(roadmaps):
         problem = Problem(world, [start], [goal])
         for fallback in ("off", "rrtconnect"):
             ev = Evaluator(world, resolution=resolution, certified=True)
-            settings = SearchSettings(resolution=resolution, fallback=fallback, time_limit=60.0)
+            settings = SearchSettings(resolution=resolution, fallback=fallback, time_limit=60.0,
+                                      fallback_after=1)
             plan = make_planner("leastar", [roadmap]).plan(problem, ev, settings)
-            if plan.solved:
+            if plan.solved and (fallback == "off" or "fallback" in plan.extra):
                 rounds.setdefault(fallback, []).append(plan.extra["certification_rounds"])
                 if fallback != "off":
                     assert_certified(world, plan, resolution)

@@ -121,8 +121,10 @@ def test_eps1_cost_equals_plain_cbls(mode, three_cells, swap, tight_swap, roadma
     # Bounded-suboptimal options off: every high level finds the plain search's
     # optimum (plain CBLS equals CBS: tests/test_cbs.py).
     for problem in [three_cells[0], swap, tight_swap]:
-        a, ev = plan("cbls", problem, roadmap, high_level=mode, prioritized=False)
-        b, _ = plan("cbls", problem, roadmap, high_level="plain", prioritized=False)
+        a, ev = plan("cbls", problem, roadmap, high_level=mode, prioritized=False,
+                     composite_after=1.0)
+        b, _ = plan("cbls", problem, roadmap, high_level="plain", prioritized=False,
+                    composite_after=1.0)
         assert a.status == b.status
         if a.solved:
             assert a.extra["method"] == "cbls"

@@ -70,8 +70,9 @@ def test_the_planner_answers_no_solution_at_once(floor_world, tmp_path, monkeypa
 
 
 def test_rrtconnect_pauses_for_the_wall_test(floor_world):
-    """The fallback's RRT-Connect runs ``wall_after`` motion checks, then the wall test
-    (a proof: no_solution with the wall named), and its trees grow on only without one."""
+    """After a suspected failure the fallback's RRT-Connect runs ``wall_after`` motion
+    checks, then the wall test (a proof: no_solution with the wall named), and its
+    trees grow on only without one; after a proved failure the test comes first."""
     from lazymapf.completion import Completion, solve_root
     from lazymapf.roadmap import QueryGraph, RoadmapParams, build_roadmap
     from lazymapf.search import leastar
@@ -80,9 +81,13 @@ def test_rrtconnect_pauses_for_the_wall_test(floor_world):
     roadmap = build_roadmap(robot, RoadmapParams.for_robot(robot, n=150))
     goal = UP.copy()
     goal[1] += 2 * np.pi
-    for after in (0, 40):
+    proved = solve_root(QueryGraph(roadmap, [UP, goal]), Evaluator(floor_world), 0, leastar,
+                        deadline=float("inf"), completion=Completion(suspect_after=None))
+    assert proved.result.status.value == "no_solution" and "upper_arm" in proved.reason
+    assert "rrt" not in proved.fallback
+    for after in (0, 40):  # a budget of one vertex: suspected
         out = solve_root(QueryGraph(roadmap, [UP, goal]), Evaluator(floor_world), 0, leastar,
-                         deadline=float("inf"), completion=Completion(wall_after=after))
+                         deadline=float("inf"), completion=Completion(suspect_after=1, wall_after=after))
         assert out.result.status.value == "no_solution"
         assert "joint 2" in out.reason and "upper_arm" in out.reason
         assert out.fallback["rrt"]["paused_after"] == after == out.fallback["rrt"]["motion_checks"]

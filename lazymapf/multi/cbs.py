@@ -53,7 +53,16 @@ Many arms (settings of :class:`~lazymapf.settings.CBSSettings`):
     A fallback answer is conflict-free but not optimal; the plan says which
     method produced it (``extra["method"]``: the planner's name or
     ``"prioritized"``) and why the fallback ran (``extra["prioritized_trigger"]``).
-    With ``prioritized=False`` every answer at eps = 1 is optimal.
+    With ``prioritized=False`` (and ``composite_after = 1``) every answer at
+    eps = 1 is optimal.
+``composite_after``
+    Default 0.5. With the completion fallback on, once that share of the time
+    limit has passed without an answer (and after the prioritized turn),
+    RRT-Connect in the composite space of all arms
+    (:func:`lazymapf.completion.composite_rrtconnect`, certified checks) gets
+    ``COMPOSITE_SHARE`` (3/4) of the time left, then CBS resumes. Its answer
+    is ``extra["method"] = "composite rrtconnect"``. Not with moving obstacles
+    (``external_conflicts``), which it does not see.
 """
 
 from __future__ import annotations
