@@ -29,12 +29,14 @@ steps instead:
    expands about twice the vertices LEA* checks motions out of, so it
    reaches the bound sooner: with it, CBS and CBLS may answer one query on
    different graphs (``suspect_after=None`` keeps them equal). The default
-   covers 51 of the 54 root searches the roadmap connects on the hard scenes
+   covers 39 of the 54 root searches the roadmap connects on the hard scenes
    (screened, as deferred certification searches: median 20 vertices, 90 %
    at most 104; see benchmarks/README.md, issue 15): those are answered
    exactly as without the fallback, the rest get RRT-Connect's help after a
-   bounded effort (about 0.3 s of screened search) instead of spending the
-   time limit.
+   bounded effort (about 0.1 s of screened search) instead of spending the
+   time limit. 150 would cover 51 of them, but among other arms the fallback's
+   path clear of them (step 4) is what lets CBS finish quickly (hard-3xmixed
+   q01: solved at 50 in 2-3 s, a timeout at 150 in one of two runs).
    A search that stops short is followed by a test for a **wall**
    (:mod:`lazymapf.walls`): a joint value between the start's and the goal's
    at which a link always meets an obstacle, whatever the other joints do
@@ -102,7 +104,7 @@ if TYPE_CHECKING:  # the command line imports FALLBACKS without the collision st
 
 FALLBACKS = ("rrtconnect", "densify", "off")
 # Vertices a root search may expand before it is suspected to be stuck (step 3).
-DEFAULT_SUSPECT_AFTER = 150
+DEFAULT_SUSPECT_AFTER = 50
 # Motion checks of the rrtconnect fallback before the wall test (step 3b).
 DEFAULT_WALL_AFTER = 256
 # Motion checks the rrtconnect fallback of one arm among others spends looking for a
