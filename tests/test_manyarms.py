@@ -120,11 +120,13 @@ def test_every_variant_answers_six_arms_validly(six_ring, roadmap):
 def test_eps1_cost_equals_plain_cbls(mode, three_cells, swap, tight_swap, roadmap):
     # Bounded-suboptimal options off: every high level finds the plain search's
     # optimum (plain CBLS equals CBS: tests/test_cbs.py).
+    # tight_swap takes ~21 000 CT nodes (about 26 s on an idle core): the limit is
+    # generous so that a loaded machine cannot time out one run and not the other.
     for problem in [three_cells[0], swap, tight_swap]:
         a, ev = plan("cbls", problem, roadmap, high_level=mode, prioritized=False,
-                     composite_after=1.0)
+                     composite_after=1.0, time_limit=600.0)
         b, _ = plan("cbls", problem, roadmap, high_level="plain", prioritized=False,
-                    composite_after=1.0)
+                    composite_after=1.0, time_limit=600.0)
         assert a.status == b.status
         if a.solved:
             assert a.extra["method"] == "cbls"
