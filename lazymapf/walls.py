@@ -50,16 +50,44 @@ class Wall:
                 f"({start:.2f}) to the goal ({goal:.2f}) must pass that value")
 
 
-def _depth(obstacles, points: np.ndarray) -> tuple[float, int]:
-    """Deepest point's depth inside any obstacle, and that obstacle's index (-1: none)."""
-    best, which = -np.inf, -1
-    for n, (kind, R, p, size) in enumerate(obstacles):
-        local = (points - p) @ R
-        d = float((size - np.abs(local)).min(axis=1).max()) if kind == "box" else \
-            float((size - np.linalg.norm(local, axis=1)).max())
-        if d > best:
-            best, which = d, n
-    return best, which
+class _Solids:
+    """The boxes and spheres among the static obstacles, stacked for one vectorised depth test."""
+
+    def __init__(self, obstacles: list[tuple]):
+        boxes = [(n, o) for n, o in enumerate(obstacles) if o[0] == "box"]
+        balls = [(n, o) for n, o in enumerate(obstacles) if o[0] == "sphere"]
+        self.box_ids = np.array([n for n, _ in boxes], dtype=np.int64)
+        self.R = np.array([o[1] for _, o in boxes]).reshape(-1, 3, 3)
+        self.p = np.array([o[2] for _, o in boxes]).reshape(-1, 3)
+        self.half = np.array([o[3] for _, o in boxes]).reshape(-1, 3)
+        self.ball_ids = np.array([n for n, _ in balls], dtype=np.int64)
+        self.c = np.array([o[2] for _, o in balls]).reshape(-1, 3)
+        self.r = np.array([o[3] for _, o in balls], dtype=float)
+        self.box_reach = np.linalg.norm(self.half, axis=1)
+
+    def depth(self, points: np.ndarray, center: np.ndarray, radius: float) -> tuple[float, int]:
+        """Deepest point's depth inside any obstacle, and that obstacle's index (-1: none).
+
+        ``points`` (a callable giving them) lie within ``radius`` of ``center``: only the
+        obstacles that sphere reaches are tested, and none reached costs no points.
+        """
+        boxes = np.flatnonzero(np.linalg.norm(self.p - center, axis=1) <= radius + self.box_reach)
+        balls = np.flatnonzero(np.linalg.norm(self.c - center, axis=1) <= radius + self.r)
+        best, which = -np.inf, -1
+        if not boxes.size and not balls.size:
+            return best, which
+        points = points()
+        if boxes.size:
+            local = np.einsum("bvk,bkj->bvj", points[None] - self.p[boxes][:, None], self.R[boxes])
+            d = (self.half[boxes][:, None, :] - np.abs(local)).min(axis=2).max(axis=1)
+            k = int(np.argmax(d))
+            best, which = float(d[k]), int(self.box_ids[boxes[k]])
+        if balls.size:
+            d = self.r[balls] - np.linalg.norm(points[None] - self.c[balls][:, None], axis=2).min(axis=1)
+            k = int(np.argmax(d))
+            if d[k] > best:
+                best, which = float(d[k]), int(self.ball_ids[balls[k]])
+        return best, which
 
 
 def find_wall(world, arm: int, start: np.ndarray, goal: np.ndarray,
@@ -78,8 +106,9 @@ def find_wall(world, arm: int, start: np.ndarray, goal: np.ndarray,
         names.append(ob.name)
     if not obstacles:
         return None
+    solids = _Solids(obstacles)
     model, geom, _ = world.checked_model((arm,), False)
-    data, gdata = model.createData(), geom.createData()
+    data = model.createData()
     W = displacement_weights(model, geom)
     chains, idx = joint_chains(model), list(model.idx_qs)
     lo, hi = np.asarray(model.lowerPositionLimit, float), np.asarray(model.upperPositionLimit, float)
@@ -92,12 +121,15 @@ def find_wall(world, arm: int, start: np.ndarray, goal: np.ndarray,
         if len(upstream) > 2:
             continue
         verts = np.asarray(shape.vertices(), float)
+        mid = 0.5 * (verts.min(axis=0) + verts.max(axis=0))
+        reach = float(np.linalg.norm(verts - mid, axis=1).max())
 
-        def inside(q: np.ndarray) -> tuple[float, int]:
+        def inside(q: np.ndarray, parent=obj.parentJoint, local=obj.placement, verts=verts,
+                   mid=mid, reach=reach) -> tuple[float, int]:
             pin.forwardKinematics(model, data, q)
-            pin.updateGeometryPlacements(model, data, geom, gdata)
-            M = gdata.oMg[g]
-            return _depth(obstacles, verts @ M.rotation.T + M.translation)
+            M = data.oMi[parent] * local  # this link's placement only
+            R, t = M.rotation, M.translation
+            return solids.depth(lambda: verts @ R.T + t, R @ mid + t, reach)
 
         for j in upstream:
             a, b = sorted((start[j], goal[j]))
