@@ -107,9 +107,11 @@ FALLBACKS = ("rrtconnect", "densify", "off")
 DEFAULT_SUSPECT_AFTER = 50
 # Motion checks of the rrtconnect fallback before the wall test (step 3b).
 DEFAULT_WALL_AFTER = 256
-# Motion checks the rrtconnect fallback of one arm among others spends looking for a
-# path clear of them at their starts and goals (Completion._rrtconnect).
-CLEAR_AFTER = 1024
+# Checks (the arm's motions and its pair checks against resting arms, together) the
+# rrtconnect fallback of one arm among others spends looking for a path clear of them at
+# their starts and goals (Completion._rrtconnect): 1024 motions next to two resting arms.
+# A count of motions alone cost 13 s in a row of ten Pandas (15 pair checks per motion).
+CLEAR_AFTER = 5120
 # Halvings of a motion whose certificate fails (_Root.certified_path).
 SPLIT_DEPTH = 3
 
@@ -473,12 +475,20 @@ class _Root:
 
             def on_pause() -> bool:
                 if self.wall_tested:
-                    return False  # no clear path within CLEAR_AFTER checks
+                    return False  # no clear path within its share of CLEAR_AFTER checks
                 return not self.walled()
 
-            pauses = [CLEAR_AFTER] if after is None else sorted([after // (1 + len(resting)), CLEAR_AFTER])
-            chain = _rrt_augment(self.graph, ev, arm, self.seed, until, info, pauses, on_pause,
-                                 clear, clear_motion)
+            per_motion = 1 + len(resting)
+            clear_after = max(1, CLEAR_AFTER // per_motion)
+            pauses = [clear_after] if after is None else sorted([after // per_motion, clear_after])
+            ends = self.graph.config(self.graph.start), self.graph.config(self.graph.goal)
+            # A start or goal that meets a resting arm leaves no clear path: OMPL would
+            # only go on sampling for a valid end until ``until`` (11 s in a mixed row).
+            chain = (_rrt_augment(self.graph, ev, arm, self.seed, until, info, pauses, on_pause,
+                                  clear, clear_motion)
+                     if all(clear(q) for q in ends) else None)
+            if chain is None and "rrt" not in info:
+                info["rrt"] = {"tree_vertices": 0, "motion_checks": 0, "skipped": "start or goal not clear"}
             info["clear_of_resting"] = chain is not None
             if chain is None and not self.wall_reason:
                 info["rrt_clear"] = info.pop("rrt")
