@@ -114,16 +114,21 @@ def test_headless_chromium_shows_the_robots(html_file, tmp_path):
         pytest.skip("chromium is not on PATH (apt-get install chromium): "
                     "cannot screenshot the page")
     shot = tmp_path / "shot.png"
-    cmd = [chromium, "--headless", "--no-sandbox", "--disable-gpu", "--disable-quic",
-           "--no-first-run", "--disable-background-networking", "--disable-component-update",
-           "--disable-sync",
-           "--enable-unsafe-swiftshader", f"--user-data-dir={tmp_path / 'profile'}",
-           "--window-size=1024,768", "--virtual-time-budget=5000", f"--screenshot={shot}",
-           html_file.resolve().as_uri()]
-    try:
-        subprocess.run(cmd, capture_output=True, timeout=60, check=False)
-    except subprocess.TimeoutExpired:
-        pytest.fail("headless chromium did not finish within 60 s")
+    # A headless start that hangs (seen once in hundreds of runs) is the browser's,
+    # not the page's: one more try, with a fresh profile.
+    for attempt in range(2):
+        cmd = [chromium, "--headless", "--no-sandbox", "--disable-gpu", "--disable-quic",
+               "--no-first-run", "--disable-background-networking", "--disable-component-update",
+               "--disable-sync",
+               "--enable-unsafe-swiftshader", f"--user-data-dir={tmp_path / f'profile{attempt}'}",
+               "--window-size=1024,768", "--virtual-time-budget=5000", f"--screenshot={shot}",
+               html_file.resolve().as_uri()]
+        try:
+            subprocess.run(cmd, capture_output=True, timeout=60, check=False)
+            break
+        except subprocess.TimeoutExpired:
+            if attempt:
+                pytest.fail("headless chromium did not finish within 60 s, twice")
     assert shot.exists(), "chromium wrote no screenshot"
     img = _read_png(shot)
     assert img.shape[:2] == (768, 1024)
