@@ -258,6 +258,18 @@ def _key(q: np.ndarray) -> bytes:
     return np.ascontiguousarray(q, dtype=np.float64).tobytes()
 
 
+def _motion_key(i: int, q0: np.ndarray, q1: np.ndarray) -> tuple:
+    """The cache key of arm i's motion, the same for either direction."""
+    k0, k1 = _key(q0), _key(q1)
+    return (i, k0, k1) if k0 <= k1 else (i, k1, k0)
+
+
+def _pair_key(i: int, qi0: np.ndarray, qi1: np.ndarray, k: int, qk0: np.ndarray,
+              qk1: np.ndarray) -> tuple:
+    """The cache key of arms i < k moving together over one step."""
+    return (i, k, _key(qi0), _key(qi1), _key(qk0), _key(qk1))
+
+
 class Evaluator:
     """Collision answers for one world.
 
@@ -423,8 +435,7 @@ class Evaluator:
         While :meth:`screening`, a motion not yet certified is answered by its
         samples (and certified later, on a call outside the context).
         """
-        k0, k1 = _key(q0), _key(q1)
-        key = (i, k0, k1) if k0 <= k1 else (i, k1, k0)
+        key = _motion_key(i, q0, q1)
         if self.cache_enabled:
             hit = self._motion_cache.get(key)
             if hit is not None:
@@ -488,8 +499,7 @@ class Evaluator:
         either checker, so a coarse ``spacing`` refuses motions cheaply; with a
         certified evaluator the collision is cached as the motion's answer.
         """
-        k0, k1 = _key(q0), _key(q1)
-        key = (i, k0, k1) if k0 <= k1 else (i, k1, k0)
+        key = _motion_key(i, q0, q1)
         hit = self._motion_cache.get(key)
         if hit is not None:
             self.counters.cache_hits += 1
@@ -531,7 +541,7 @@ class Evaluator:
             return True
         if i > k:
             i, qi0, qi1, k, qk0, qk1 = k, qk0, qk1, i, qi0, qi1
-        key = (i, k, _key(qi0), _key(qi1), _key(qk0), _key(qk1))
+        key = _pair_key(i, qi0, qi1, k, qk0, qk1)
         if self.cache_enabled:
             hit = self._pair_cache.get(key)
             if hit is not None:
@@ -578,7 +588,7 @@ class Evaluator:
             return True
         if i > k:
             i, qi0, qi1, k, qk0, qk1 = k, qk0, qk1, i, qi0, qi1
-        key = (i, k, _key(qi0), _key(qi1), _key(qk0), _key(qk1))
+        key = _pair_key(i, qi0, qi1, k, qk0, qk1)
         hit = self._pair_cache.get(key)
         if hit is not None:
             self.counters.pair_cache_hits += 1
