@@ -209,6 +209,7 @@ class Shortcutter:
         self.known_motion: set[tuple] = set()
         self.known_pair: set[tuple] = set()
         self.coarse_free: set[tuple] = set()  # motions whose coarse samples are free
+        self.blame: tuple[int, ...] = ()  # the arms whose motions refused the last candidate
         self._learn(self.paths, 0, len(self.paths[0]) - 1)
         # deferred: kept candidates are valid on their samples; the input's motions and
         # those certify() passed are certified
@@ -334,10 +335,12 @@ class Shortcutter:
         """
         for i, a, b in motions:
             if not self._coarse_motion_free(i, P[i][lo + a], P[i][lo + b]):
+                self.blame = (i,)
                 return True
         for i, j, a, b in pairs:
             if not self._coarse_pair_free(i, j, P[i][lo + a], P[i][lo + b], P[j][lo + a],
                                           P[j][lo + b]):
+                self.blame = (i, j)
                 return True
         return False
 
@@ -372,10 +375,12 @@ class Shortcutter:
         for i, a, b in motions:
             self._check_time()
             if not self.ev.motion_valid(i, P[i][lo + a], P[i][lo + b]):
+                self.blame = (i,)
                 return False
         for i, j, a, b in pairs:
             self._check_time()
             if not self.ev.arms_apart(i, P[i][lo + a], P[i][lo + b], j, P[j][lo + a], P[j][lo + b]):
+                self.blame = (i, j)
                 return False
         return True
 
@@ -587,27 +592,35 @@ class Shortcutter:
         times where progress-preserving spacing had failed).
         """
         s = self.settings
-        refused: set[tuple] = set()
+        # window -> the contents that refused it: of the arms whose motions refused it
+        refused: dict[tuple, list[tuple[tuple[int, ...], bytes]]] = {}
+
+        def content(arms: Sequence[int], a: int, b: int) -> bytes:
+            return b"".join(self.paths[x][a:b + 1].tobytes() for x in arms)
+
+        everyone = tuple(range(self.n))
         while self.attempts < s.max_attempts and not self._close_enough():
             need = s.min_progress * self.cost
             kept = False
             for gain, kind, i, j, a, b in self.ranked(above=need):
-                window = b"".join(p[a:b + 1].tobytes() for p in self.paths)
-                key = (kind, i, j, a, b, window)
-                if key in refused:
+                window = (kind, i, j, a, b)
+                if any(content(arms, a, b) == c for arms, c in refused.get(window, ())):
                     continue
                 self._check_time()
+                self.blame = everyone
                 if not self._lines_free(kind, i, a, b):
                     self.attempts += 1
-                    refused.add(key)
-                    continue
-                # one arm's (or joint's) cut keeps the arm's progress (the uniform spacing
-                # of the random phase almost never passes where this failed)
-                kept = self.attempt(self.window_candidate(kind, i, j, a, b, kind != 0),
-                                    min_gain=need)
-                if kept:
-                    break
-                refused.add(key)
+                else:
+                    # one arm's (or joint's) cut keeps the arm's progress (the uniform
+                    # spacing of the random phase almost never passes where this failed)
+                    kept = self.attempt(self.window_candidate(kind, i, j, a, b, kind != 0),
+                                        min_gain=need)
+                    if kept:
+                        break
+                # one arm's (or joint's) candidate is made of that arm's window alone, so
+                # it stays refused while the arms that refused it keep their motions there
+                arms = everyone if kind == 0 else self.blame
+                refused.setdefault(window, []).append((arms, content(arms, a, b)))
             if not kept:
                 return
 
@@ -628,8 +641,10 @@ class Shortcutter:
         P = self.paths
         arms = range(self.n) if kind == 0 else (arm,)
         moving = [i for i in arms if not np.array_equal(P[i][a], P[i][b])]
-        if not all(self._coarse_motion_free(i, P[i][a], P[i][b]) for i in moving):
-            return False
+        for i in moving:
+            if not self._coarse_motion_free(i, P[i][a], P[i][b]):
+                self.blame = (i,)
+                return False
         if kind == 1:
             return True
         return all(self._coarse_pair_free(i, j, P[i][a], P[i][b], P[j][a], P[j][b])
