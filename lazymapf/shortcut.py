@@ -30,15 +30,18 @@ the same fraction of that step, so no arm's motion changes). A candidate is
 kept only when every motion it creates is valid under the evaluator that
 planned: ``motion_valid`` for self and obstacles, ``arms_apart`` for every
 arm pair over every changed step; certified when the evaluator is (then
-consecutive steps along one straight line are certified as one motion: a
-certificate covers every part of it). Motions of the current plan are valid
-by construction and are not asked again.
+consecutive steps along one straight line are sampled and certified as one
+motion: a certificate covers every part of it, and candidates that move an
+arm along the same line, however spaced, share its samples in the
+evaluator's caches). Motions of the current plan are valid by construction
+and are not asked again.
 
 Order of work: the biggest cuts first. A greedy pass ranks every window
 of whole steps by what it would gain (for all arms at once, for each arm
 alone and for each joint of each arm alone; only minimal windows, see :meth:`Shortcutter.ranked`; ranking checks
-nothing) and checks the best one not yet refused, re-ranking after every
-kept cut, until no window left gains ``min_progress`` of the cost. Then
+nothing) and checks the best one not yet refused (a refused window stays
+refused while the arms whose motions refused it keep them), re-ranking after
+every kept cut, until no window left gains ``min_progress`` of the cost. Then
 random windows between any two instants refine it, the arm drawn in
 proportion to how much longer its path is than its straight line; a random
 candidate is checked only if it would gain at least ``min_progress``. That
