@@ -18,9 +18,10 @@ from lazymapf.result import Stats, Status
 from lazymapf.roadmap.graph import QueryGraph, Roadmap
 from lazymapf.search import SEARCHES, astar, lazysp, leastar
 from lazymapf.search.astar import astar_core
+from lazymapf.search.keys import edge_entry, tie_band
 from lazymapf.search.leastar import leastar_core
 from lazymapf.search.protocol import EdgeMemo
-from lazymapf.search.spacetime import FOREVER, ConstraintSet
+from lazymapf.search.spacetime import DEAD, FOREVER, ConstraintSet, Labels
 
 # --------------------------------------------------------------------------- toy graphs
 
@@ -559,3 +560,94 @@ def test_wait_cost_matches_brute_force(seed, k, wait_cost):
         assert res.solved and res.cost == pytest.approx(best)
         waits = sum(u == v for u, v in zip(res.vertices, res.vertices[1:]))
         assert res.cost == pytest.approx(path_cost(toy.graph, res.vertices) + wait_cost * waits)
+
+
+def leastar_per_edge(graph, valid, eps: float, constraints, wait_cost: float):
+    """LEA* over space-time labels as the paper states it: every out-edge of an
+    expanded label is a queue entry of its own (keyed by ``keys.edge_entry``),
+    left out when dominated at the expansion and skipped when dominated at its
+    pop. The reference the run-queued loops of ``leastar`` must repeat.
+    Returns (status, path, cost, expansions)."""
+    labels = Labels.for_query(graph, constraints, wait_cost)
+    spt = labels.st
+    n = spt.n
+    h = graph.heuristic(graph.goal, eps)
+    heap: list = []
+    expansions = 0
+
+    def expand(lid: int, fs: float) -> None:
+        nonlocal expansions
+        expansions += 1
+        v, a, gs = labels.rec[lid][:3]
+        lo, hi = tie_band(fs)
+        ids, lens = graph.neighbors(v)
+        for x, w, depart, a1, iv in spt.successors(v, a, ids.tolist(), lens.tolist()):
+            gn = gs + w
+            if labels.dominated(iv, a1, gn):
+                continue
+            f = gn + h[x]
+            heappush(heap, edge_entry(fs if lo <= f <= hi else f, fs, gs, labels.key(lid), gn,
+                                      a1 * n + x, (lid, x, a1, gn, depart, iv)))
+
+    found, best = -1, float("inf")
+    if labels.accepts(0):
+        found = 0
+    else:
+        expand(0, h[graph.start])
+    while heap:
+        item = heappop(heap)
+        if best <= item[0]:
+            break
+        lid, x, a1, gn, depart, iv = item[-1]
+        if labels.status[lid] == DEAD or labels.dominated(iv, a1, gn):
+            continue
+        if not valid(labels.rec[lid][0], x):
+            continue
+        nid = labels.add(iv, x, a1, gn, lid, depart)
+        if labels.accepts(nid):
+            if item[0] < best:
+                best, found = item[0], nid
+            continue
+        expand(nid, item[0])
+    if found < 0:
+        return Status.NO_SOLUTION, [], float("inf"), expansions
+    return Status.SOLVED, labels.path(found), labels.rec[found][2], expansions
+
+
+@settings(max_examples=200, deadline=None)
+@given(seed=seeds, dim=st.sampled_from([3, 7]), exact=st.booleans(), k=st.integers(0, 12),
+       eps=st.sampled_from([1.0, 2.0]), wait_cost=st.sampled_from([0.0, 1.0]),
+       p_invalid=st.sampled_from([0.0, 0.3, 0.6]), ranges=st.booleans(),
+       deadline_slack=st.sampled_from([None, 0, 2]))
+def test_leastar_repeats_the_per_edge_queue(seed, dim, exact, k, eps, wait_cost, p_invalid, ranges,
+                                            deadline_slack):
+    """LEA*'s loops (constraint-free and space-time) queue a label's out-edges as
+    one sorted run and skip what they know to be dominated: they must evaluate
+    the same edges in the same order, and return the same path, cost and
+    expansions, as the per-edge queue does, with and without constraints (points,
+    open ranges, arrival deadlines, waits charged or free)."""
+    toy = Toy(seed, n=30, dim=dim, exact=exact, p_invalid=p_invalid)
+    gr = toy.graph
+    items = set(random_constraints(toy, seed, k, False)) if k else set()
+    plain = astar(gr, toy.valid)
+    vs = plain.vertices if plain.solved else [gr.start]
+    rng = np.random.default_rng(seed)
+    if ranges and k:
+        for _ in range(max(1, k // 3)):
+            i = int(rng.integers(0, len(vs)))
+            u = vs[i]
+            v = vs[i + 1] if i + 1 < len(vs) and rng.random() < 0.7 else u
+            if not v == gr.goal == u:
+                items.add((u, v, int(rng.integers(0, 8)), FOREVER))
+    by = None if deadline_slack is None or not k else len(vs) - 1 + deadline_slack
+    cons = ConstraintSet(frozenset(items), by) if k else None
+    toy.reset()
+    res = leastar(gr, toy.valid, eps=eps, constraints=cons, wait_cost=wait_cost)
+    calls = toy.calls
+    toy.reset()
+    status, path, cost, expansions = leastar_per_edge(gr, EdgeMemo(toy.valid), eps, cons, wait_cost)
+    assert calls == toy.calls
+    assert res.status is status and res.vertices == path
+    if res.solved:
+        assert res.cost == cost
+    assert res.stats.vertex_expansions == expansions

@@ -7,9 +7,9 @@ from heapq import heappop, heappush
 
 from ..result import SearchResult, Stats, Status
 from .keys import tie_band
-from .plain import advance_run, leastar_plain, plain_result, run_head
+from .plain import leastar_plain, plain_result, run_head
 from .protocol import Deadline, EdgeMemo, EdgeValid, SearchGraph
-from .spacetime import DEAD, Constraints, Labels
+from .spacetime import DEAD, NEVER, Constraints, Labels
 
 
 def leastar(graph: SearchGraph, valid: EdgeValid, eps: float = 1.0,
@@ -53,6 +53,12 @@ def leastar_core(graph: SearchGraph, valid: EdgeValid, eps: float,
     clock = Deadline(deadline)
     heap: list[tuple] = []
     pushes = pops = expansions = 0
+    front = labels.front
+    wc = labels.wc
+    rec = labels.rec
+    waits, moves_from, horizon = st.waits, st.moves_from, st.horizon
+    # Past this arrival no move can still reach the goal by the deadline.
+    latest = NEVER if st.arrive_by is None else st.arrive_by - 1
 
     def expand(lid: int, fs: float) -> None:
         """Queue the out-edges of label ``lid``, whose key is ``fs``, as one sorted run.
@@ -64,18 +70,44 @@ def leastar_core(graph: SearchGraph, valid: EdgeValid, eps: float,
         """
         nonlocal pushes, expansions
         expansions += 1
-        v, a, gs = labels.rec[lid][:3]
+        v, a, gs = rec[lid][:3]
         lo, hi = tie_band(fs)
         ids, lens = graph.neighbors(v)
-        front = labels.front
-        dominated = labels.dominated
         run = []
-        for x, w, depart, a1, iv in st.successors(v, a, ids.tolist(), lens.tolist()):
+        if v in moves_from:
+            moves = st.successors(v, a, ids.tolist(), lens.tolist())
+        elif a > latest:
+            moves = ()  # too late for the deadline, whatever the neighbour
+        else:
+            # SpaceTime.successors inlined for the moves no constraint touches
+            # (no constraint on an edge out of v, no wait at the neighbour):
+            # they leave at once. The others go through the general rule.
+            moves = []
+            a1 = a + 1 if a + 1 < horizon else horizon
+            na1 = a1 * n
+            for x, w in zip(ids.tolist(), lens.tolist()):
+                if x in waits:
+                    moves.extend(st.successors(v, a, [x], [w]))
+                    continue
+                gn = gs + w
+                fr = front.get(x)
+                if fr:
+                    for a0, g0, _ in fr:
+                        if a0 <= a1 and g0 + wc * (a1 - a0) <= gn:
+                            break  # dominated by a label of x (Labels.dominated)
+                    else:
+                        fr = None
+                    if fr is not None:
+                        continue
+                f = gn + h[x]
+                if lo <= f <= hi:
+                    f = fs
+                run.append((f, fs >= f, -gn, na1 + x, a, x))
+        for x, w, depart, a1, iv in moves:
             gn = gs + w
             # An edge that cannot improve on x's labels now never will with
-            # this label: a dominating label at v queues fresh copies. (The
-            # ``in`` test skips the call for a first visit of the interval.)
-            if iv not in front or not dominated(iv, a1, gn):
+            # this label: a dominating label at v queues fresh copies.
+            if iv not in front or not labels.dominated(iv, a1, gn):
                 f = gn + h[x]
                 if lo <= f <= hi:
                     f = fs
@@ -92,7 +124,8 @@ def leastar_core(graph: SearchGraph, valid: EdgeValid, eps: float,
         status, found = Status.SOLVED, 0
     else:
         expand(0, h[graph.start])
-    status_of, rec = labels.status, labels.rec
+    status_of = labels.status
+    dominated = labels.dominated
     while heap:
         if clock.expired():
             status = Status.TIMEOUT
@@ -105,11 +138,21 @@ def leastar_core(graph: SearchGraph, valid: EdgeValid, eps: float,
         lid = cur[0]
         if status_of[lid] == DEAD:
             continue  # stale: a better label at the source was found since (the whole run)
-        _, _, ngn, dst, depart, iv = cur[4][cur[5]]
-        pushes += advance_run(heap, cur)
+        run = cur[4]
+        k = cur[5]
+        _, _, ngn, dst, depart, iv = run[k]
+        # The run's next edge not dominated yet goes in the queue (dominance only
+        # grows: the others would be skipped at their pop).
+        for k in range(k + 1, len(run)):
+            e = run[k]
+            if e[5] not in front or not dominated(e[5], e[3] // n, -e[2]):
+                cur[5] = k
+                heappush(heap, run_head(cur, e))
+                pushes += 1
+                break
         gn = -ngn
         a1, x = divmod(dst, n)
-        if labels.dominated(iv, a1, gn):
+        if dominated(iv, a1, gn):
             continue  # x already reached as early and as cheaply: no evaluation needed
         if not valid(rec[lid][0], x):
             continue
@@ -124,4 +167,3 @@ def leastar_core(graph: SearchGraph, valid: EdgeValid, eps: float,
     stats.vertex_expansions += expansions
     stats.queue_operations += pushes + pops
     return status, found, labels
-

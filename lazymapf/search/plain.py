@@ -157,8 +157,10 @@ def leastar_plain(graph: SearchGraph, valid: EdgeValid, eps: float, deadline: fl
     the next. The pops come out in the same order, so the same edges are
     evaluated: a sorted run merged through a heap yields the order of the
     heap of all its entries. Edges already dominated when their label is
-    expanded are left out, as the space-time loop leaves them out (dominance
-    only grows, so they would be skipped at their pop anyway).
+    expanded, or when the run reaches them, are left out, as the space-time
+    loop leaves them out (dominance only grows, so they would be skipped at
+    their pop anyway, and an entry popped past the stopping key stops the
+    search as the next one does).
     """
     start, goal = graph.start, graph.goal
     n = graph.num_vertices
@@ -218,8 +220,17 @@ def leastar_plain(graph: SearchGraph, valid: EdgeValid, eps: float, deadline: fl
         lid, v = cur[0], cur[1]
         if live[v] != lid:
             continue  # stale: a better label at the source since (its whole run)
-        _, _, ngn, x = cur[4][cur[5]]
-        pushes += advance_run(heap, cur)
+        run = cur[4]
+        k = cur[5]
+        _, _, ngn, x = run[k]
+        # The run's next edge that x's label does not dominate yet goes in the queue.
+        for k in range(k + 1, len(run)):
+            e = run[k]
+            if g[e[3]] > -e[2]:
+                cur[5] = k
+                heappush(heap, run_head(cur, e))
+                pushes += 1
+                break
         gn = -ngn
         if g[x] <= gn:
             continue  # x already reached as cheaply: no evaluation needed
@@ -248,14 +259,3 @@ def run_head(cur: list, edge: tuple) -> tuple:
     ``cur`` (label, its state key, g, f, sorted edges, position): the key
     :func:`~.keys.edge_entry` gives the edge, with the run as payload."""
     return edge_entry(edge[0], cur[3], cur[2], cur[1], -edge[2], edge[3], cur)
-
-
-def advance_run(heap: list, cur: list) -> int:
-    """Queue the edge after the head of run ``cur`` (just popped), if any; returns
-    how many entries were pushed (0 or 1)."""
-    k = cur[5] + 1
-    if k < len(cur[4]):
-        cur[5] = k
-        heappush(heap, run_head(cur, cur[4][k]))
-        return 1
-    return 0
