@@ -651,3 +651,33 @@ def test_leastar_repeats_the_per_edge_queue(seed, dim, exact, k, eps, wait_cost,
     if res.solved:
         assert res.cost == cost
     assert res.stats.vertex_expansions == expansions
+
+
+@settings(max_examples=60, deadline=None)
+@given(seed=seeds, slack=st.sampled_from([0, 1, 2]), wait_cost=st.sampled_from([0.0, 1.0]))
+def test_arrival_deadline_evaluates_no_dead_end(seed, slack, wait_cost):
+    """With an arrival deadline, a move that reaches a vertex other than the goal
+    at the deadline leads nowhere: A* and LEA* never evaluate one (a move u -> x
+    arrives no earlier than x's hop distance from the start)."""
+    toy = Toy(seed, n=40, dim=3, p_invalid=0.2)
+    gr = toy.graph
+    plain = astar(gr, toy.valid)
+    if not plain.solved:
+        return
+    by = len(plain.vertices) - 1 + slack
+    cons = ConstraintSet(frozenset({(gr.goal, gr.goal, 0)}), by)
+    hops = {gr.start: 0}
+    frontier = [gr.start]
+    while frontier:
+        nxt = []
+        for u in frontier:
+            for x in gr.neighbors(u)[0].tolist():
+                if x not in hops:
+                    hops[x] = hops[u] + 1
+                    nxt.append(x)
+        frontier = nxt
+    for search in (astar, leastar):
+        toy.reset()
+        res = search(gr, toy.valid, constraints=cons, wait_cost=wait_cost)
+        assert res.solved
+        assert all(x == gr.goal or hops[x] <= by - 1 for _, x in toy.calls), search.__name__

@@ -57,7 +57,7 @@ def leastar_core(graph: SearchGraph, valid: EdgeValid, eps: float,
     wc = labels.wc
     rec = labels.rec
     waits, moves_from, horizon = st.waits, st.moves_from, st.horizon
-    # Past this arrival no move can still reach the goal by the deadline.
+    # From this arrival on only a move to the goal can still meet the deadline.
     latest = NEVER if st.arrive_by is None else st.arrive_by - 1
 
     def expand(lid: int, fs: float) -> None:
@@ -74,10 +74,8 @@ def leastar_core(graph: SearchGraph, valid: EdgeValid, eps: float,
         lo, hi = tie_band(fs)
         ids, lens = graph.neighbors(v)
         run = []
-        if v in moves_from:
+        if v in moves_from or a >= latest:
             moves = st.successors(v, a, ids.tolist(), lens.tolist())
-        elif a > latest:
-            moves = ()  # too late for the deadline, whatever the neighbour
         else:
             # SpaceTime.successors inlined for the moves no constraint touches
             # (no constraint on an edge out of v, no wait at the neighbour):

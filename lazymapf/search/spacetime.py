@@ -8,7 +8,10 @@ conflicts with an arm that has reached its goal). A :class:`ConstraintSet`
 may also carry ``arrive_by``: the arm must be at its goal for good by then.
 Waits cost 0 and need no evaluation. Arriving at the goal at time a ends the
 arm's plan (it waits there forever after), so that arrival is accepted only
-if no goal-wait constraint has time >= a (and a <= arrive_by).
+if no goal-wait constraint has time >= a (and a <= arrive_by). With
+``arrive_by`` a move that arrives at a vertex other than the goal at
+``arrive_by`` or later is never generated: no move from there reaches the
+goal in time, and its edge would be evaluated for a dead end.
 
 Instead of expanding every (vertex, time) state, which with free waits copies
 every state with f < C* once per time step up to the latest constraint, the
@@ -178,16 +181,19 @@ class SpaceTime:
         # Most moves meet no constraint: none on an edge out of v, no wait at
         # x. They leave at once (what _moves_to would find) at the cost of one
         # set test instead of a call, or, past the arrival deadline (a move
-        # must end by arrive_by - 1 to reach the goal in time), not at all.
+        # must end at the goal by arrive_by, elsewhere by arrive_by - 1, to
+        # reach the goal in time), not at all.
         if v in self.moves_from:
             for x, w in zip(ids, lens):
                 self._moves_to(out, v, x, w, a, last)
             return out
-        in_time = self.arrive_by is None or a <= self.arrive_by - 1
+        by = self.arrive_by
+        in_time = by is None or a <= by - 2
         arrival = a + 1 if a + 1 < H else H
+        goal = self.goal if by is not None and a == by - 1 else -1
         for x, w in zip(ids, lens):
             if x not in waits:
-                if in_time:
+                if in_time or x == goal:
                     out.append((x, w, a, arrival, x))
             else:
                 self._moves_to(out, v, x, w, a, last)
@@ -209,8 +215,9 @@ class SpaceTime:
         if t > last or (t >= H and (v, x) in self.blocked_forever):
             return
         if self.arrive_by is not None:
-            # Arrivals after the deadline can never end at the goal in time.
-            last = min(last, self.arrive_by - 1)
+            # Arrivals after the deadline can never end at the goal in time, nor
+            # arrivals at another vertex at the deadline.
+            last = min(last, self.arrive_by - (1 if x == self.goal else 2))
             if t > last:
                 return
         wc = self.wait_cost
