@@ -362,3 +362,17 @@ def test_command_densify_keeps_the_coarse_vertices(tmp_path, capsys):
     assert _run(["roadmap", "build", "--robot", "panda", "--n", "40", "--densify", str(fine),
                  "--out", str(tmp_path / "x.npz")]) == 2
     assert "already has" in capsys.readouterr().err
+
+
+@pytest.mark.parametrize("dof", [2, 6, 7, 9])
+def test_roadmap_l1_scan_is_metric_l1_to_the_bit(dof):
+    """Roadmap.l1_to sums columns (fast for up to 7 joints); the query graph's
+    edge lengths and heuristic must stay metric.l1_to's to the last bit, or the
+    searches' ties could order differently."""
+    from lazymapf.metric import l1_to
+    rng = np.random.default_rng(dof)
+    pts = rng.uniform(-3.0, 3.0, size=(5000, dof))
+    pts[:100] = np.round(pts[:100] * 4) / 4  # exact sums too
+    rm = Roadmap.from_edges(pts, np.zeros((0, 2), dtype=np.int64))
+    for q in (rng.uniform(-3.0, 3.0, size=dof), pts[7], pts[50] + 1e-13):
+        assert np.array_equal(rm.l1_to(q), l1_to(pts, q))

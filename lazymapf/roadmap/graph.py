@@ -51,6 +51,28 @@ class Roadmap:
         a, b = self.indptr[v], self.indptr[v + 1]
         return self.indices[a:b], self.lengths[a:b]
 
+    @cached_property
+    def _columns(self) -> np.ndarray:
+        return np.ascontiguousarray(self.vertices.T)
+
+    def l1_to(self, q: np.ndarray) -> np.ndarray:
+        """L1 distance from every vertex to ``q``: :func:`~lazymapf.metric.l1_to` of the
+        vertices, to the bit.
+
+        Up to 7 joints it sums contiguous columns, left to right, as numpy sums
+        a row of fewer than 8 terms (tests/test_roadmap.py checks the bits):
+        4x faster on a 10 000-vertex roadmap, where a query graph scans the
+        roadmap for its start and goal.
+        """
+        q = np.asarray(q, dtype=np.float64)
+        if self.dof >= 8 or self.dof == 0:
+            return l1_to(self.vertices, q)
+        cols = self._columns
+        d = np.abs(cols[0] - q[0])
+        for j in range(1, self.dof):
+            d += np.abs(cols[j] - q[j])
+        return d
+
     @staticmethod
     def from_edges(vertices: np.ndarray, edges: np.ndarray, meta: dict | None = None) -> Roadmap:
         """Build the CSR arrays from an (E, 2) array of undirected edges (u < v)."""
@@ -90,6 +112,9 @@ class QueryGraph:
         self.radius = float(radius if radius is not None else roadmap.radius)
         self.k_fallback = k_fallback
         self._heuristics: dict[tuple[int, float], list[float]] = {}
+        # Extra vertex -> L1 distance of every roadmap vertex to it (the scan that
+        # attached it, reused for the heuristic towards it).
+        self._scans: dict[int, np.ndarray] = {}
         n = self._n = roadmap.num_vertices  # read on every neighbors() call
         self._extra_configs: list[np.ndarray] = []
         self._extra_adj: dict[int, tuple[np.ndarray, np.ndarray]] = {}
@@ -98,8 +123,9 @@ class QueryGraph:
         for q in queries:
             q = np.asarray(q, dtype=np.float64)
             # One pass over all vertices: for the N of a roadmap (up to ~1e5, 7 joints) a
-            # vectorised L1 scan takes about a millisecond, less than building a KD tree.
-            dist = l1_to(roadmap.vertices, q) if n else np.zeros(0)
+            # vectorised L1 scan takes a fraction of a millisecond, less than building a
+            # KD tree, and the goal's scan is its heuristic.
+            dist = roadmap.l1_to(q) if n else np.zeros(0)
             if n:
                 nearest = int(np.argmin(dist))
                 if dist[nearest] < 1e-12:
@@ -108,6 +134,7 @@ class QueryGraph:
             vid = n + len(self._extra_configs)
             self._extra_configs.append(q)
             self.query_ids.append(vid)
+            self._scans[vid] = dist
             attach[vid] = self._near(dist)
         # Extra vertices near each other connect directly (e.g. start close to goal).
         extra_ids = list(attach)
@@ -125,8 +152,11 @@ class QueryGraph:
         for vid, lst in attach.items():
             self._extra_adj[vid] = (np.array([u for u, _ in lst], dtype=np.int64),
                                     np.array([d for _, d in lst], dtype=np.float64))
-        self._back = {u: (np.array([v for v, _ in lst], dtype=np.int64),
-                          np.array([d for _, d in lst], dtype=np.float64)) for u, lst in back.items()}
+        # Roadmap vertex -> its edges to extra vertices, as (id, length) pairs; its
+        # merged neighbour arrays are built when a search first asks for them
+        # (most attached vertices are never expanded).
+        self._back = back
+        self._merged: dict[int, tuple[np.ndarray, np.ndarray]] = {}
         self._extra_arr = (np.array(self._extra_configs).reshape(-1, roadmap.dof)
                            if self._extra_configs else np.zeros((0, roadmap.dof)))
 
@@ -165,11 +195,16 @@ class QueryGraph:
         n = self._n
         if v >= n:
             return self._extra_adj[v]
-        ids, lens = self.roadmap.neighbors(v)
         extra = self._back.get(v)
         if extra is None:
-            return ids, lens
-        return np.concatenate([ids, extra[0]]), np.concatenate([lens, extra[1]])
+            return self.roadmap.neighbors(v)
+        merged = self._merged.get(v)
+        if merged is None:
+            ids, lens = self.roadmap.neighbors(v)
+            merged = self._merged[v] = (
+                np.concatenate([ids, np.fromiter((u for u, _ in extra), np.int64, len(extra))]),
+                np.concatenate([lens, np.fromiter((d for _, d in extra), np.float64, len(extra))]))
+        return merged
 
     def attachment(self, v: int) -> tuple[np.ndarray, np.ndarray]:
         """The neighbours of ``v`` and their edge lengths, shortest edge first
@@ -202,7 +237,7 @@ class QueryGraph:
 
         for k, q in enumerate(configs):
             vid = new_ids[k]
-            for u, d in self._near(l1_to(self.roadmap.vertices, q)):
+            for u, d in self._near(self.roadmap.l1_to(q)):
                 join(vid, u, d)
             # Other extra vertices: earlier ones and the new ones before this one.
             if base - n + k:
@@ -218,12 +253,17 @@ class QueryGraph:
         self._extra_configs.extend(configs)
         self._extra_arr = np.vstack([self._extra_arr, configs])
         for v, nbrs in adj.items():
-            table = self._extra_adj if v >= n else self._back
-            ids, lens = table.get(v, (np.zeros(0, np.int64), np.zeros(0)))
+            if v < n:
+                known = dict(self._back.get(v, ()))
+                known.update(nbrs)
+                self._back[v] = list(known.items())
+                self._merged.pop(v, None)
+                continue
+            ids, lens = self._extra_adj.get(v, (np.zeros(0, np.int64), np.zeros(0)))
             known = dict(zip(ids.tolist(), lens.tolist()))
             known.update(nbrs)
-            table[v] = (np.fromiter(known, dtype=np.int64, count=len(known)),
-                        np.fromiter(known.values(), dtype=np.float64, count=len(known)))
+            self._extra_adj[v] = (np.fromiter(known, dtype=np.int64, count=len(known)),
+                                  np.fromiter(known.values(), dtype=np.float64, count=len(known)))
         # Derived data no longer covers every vertex.
         self._heuristics.clear()
         self.__dict__.pop("all_configs", None)
@@ -250,5 +290,9 @@ class QueryGraph:
         key = (goal, float(eps))
         h = self._heuristics.get(key)
         if h is None:
-            h = self._heuristics[key] = (eps * l1_to(self.all_configs, self.config(goal))).tolist()
+            q = self.config(goal)
+            scan = self._scans.get(goal)
+            d = np.concatenate([self.roadmap.l1_to(q) if scan is None else scan,
+                                l1_to(self._extra_arr, q)])
+            h = self._heuristics[key] = (eps * d).tolist()
         return h
