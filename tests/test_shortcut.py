@@ -285,6 +285,25 @@ def test_sampled_refusals_are_real_collisions(workcell, panda_roadmap):
     assert refused > 0  # the big straight cuts of a work cell hit something
 
 
+def test_windows_along_one_line_share_its_samples(workcell, panda_roadmap):
+    """An arm's straight line over a window is one motion for the coarse tier: once one
+    arm's window over some steps is refused on it, the window of all arms over the
+    same steps is refused with no new sample, and a refusal is a real contact."""
+    plan, ev = solve("cbls", workcell.problem, panda_roadmap, certified=True)
+    sc = _shortcutter(plan.paths, ev)
+    refused = [(i, a, b) for _, kind, i, _, a, b in sc.ranked() if kind == 1
+               and not sc._lines_free(1, i, a, b)]
+    assert refused, "some arm's straight line over a window hits something in a work cell"
+    for i, a, b in refused[:5]:
+        first = next(x for x in range(i + 1) if not sc._lines_free(1, x, a, b))
+        before = ev.stats().config_checks
+        assert not sc._lines_free(0, -1, a, b)
+        assert ev.stats().config_checks == before and sc.blame == (first,)
+        # every arm straight over those steps: the independent dense check finds a contact
+        line = [np.stack([p[a], p[b]]) for p in sc.paths]
+        assert dense_contacts(workcell.world, line, ev.resolution, factor=4)
+
+
 # ---------------------------------------------------------------- deferred certification
 def _all_certified(world, paths) -> bool:
     """Every step of the plan certified by a fresh certified evaluator: each arm's
