@@ -213,6 +213,9 @@ class Shortcutter:
         self.known_pair: set[tuple] = set()
         self.coarse_free: set[tuple] = set()  # motions whose coarse samples are free
         self.blame: tuple[int, ...] = ()  # the arms whose motions refused the last candidate
+        # greedy window -> the contents that refused it, of the arms whose motions refused it
+        # (kept across the greedy passes a checkpoint separates)
+        self.refused_windows: dict[tuple, list[tuple[tuple[int, ...], bytes]]] = {}
         self._learn(self.paths, 0, len(self.paths[0]) - 1)
         # deferred: kept candidates are valid on their samples; the input's motions and
         # those certify() passed are certified
@@ -595,8 +598,7 @@ class Shortcutter:
         times where progress-preserving spacing had failed).
         """
         s = self.settings
-        # window -> the contents that refused it: of the arms whose motions refused it
-        refused: dict[tuple, list[tuple[tuple[int, ...], bytes]]] = {}
+        refused = self.refused_windows
 
         def content(arms: Sequence[int], a: int, b: int) -> bytes:
             return b"".join(self.paths[x][a:b + 1].tobytes() for x in arms)
