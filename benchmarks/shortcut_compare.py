@@ -3,8 +3,7 @@
 For every query: CBLS (raw, then shortcut and timed, within the facade's
 default bound: no longer than the search took), CBLS again with that bound
 lifted (``cbls-unbounded``: ``shortcut_search_ratio`` 1000, only the share
-of the limit left), CBLS with the bound's floor removed (``cbls-nofloor``: no
-more than the search took, however short), RRT-Connect (raw, then the same
+of the limit left), RRT-Connect (raw, then the same
 shortcutter and timing)
 and RRT-Connect with OMPL's simplifier (``simplify``), each through the
 facade with its defaults (certified, resolution 0.05, N = 10000, 15 s) and a
@@ -33,7 +32,6 @@ import numpy as np
 
 from lazymapf.bench.runner import generate_scenes
 from lazymapf.bench.suite import SceneSpec
-from lazymapf import postprocess
 from lazymapf.postprocess import finish_plan
 from lazymapf.scene import load_scene
 from lazymapf.session import Session
@@ -71,17 +69,9 @@ def run(session: Session, planner: str, time_limit: float, n: int | None, simpli
     row.update(raw_cost=raw.extra.get("raw_cost", raw.cost), cost=raw.cost,
                raw_duration_s=raw.trajectory.duration_s, duration_s=raw.trajectory.duration_s)
     if post:
-        # cbls-nofloor: the bound without its floor (postprocess.SHORTCUT_FLOOR_S), which
-        # lets shortcutting take longer than a fast search
-        floor = postprocess.SHORTCUT_FLOOR_S
-        if label == "cbls-nofloor":
-            postprocess.SHORTCUT_FLOOR_S = 0.0
-        try:
-            done = finish_plan(dataclasses.replace(raw, trajectory=None), session.world,
-                               session.evaluator(settings),
-                               settings.replace(shortcut=True, **post_settings))
-        finally:
-            postprocess.SHORTCUT_FLOOR_S = floor
+        done = finish_plan(dataclasses.replace(raw, trajectory=None), session.world,
+                           session.evaluator(settings),
+                           settings.replace(shortcut=True, **post_settings))
         row.update(cost=done.cost, shortcut_s=done.shortcut["shortcut_time_s"],
                    shortcuts=done.shortcut["shortcuts"], duration_s=done.trajectory.duration_s,
                    # the independent dense re-check of the shortcut path, at 4x the resolution
@@ -111,7 +101,6 @@ def main(argv=None) -> int:
                 for planner, simplify, post, label, extra in (
                         ("cbls", False, True, None, {}),
                         ("cbls", False, True, "cbls-unbounded", {"shortcut_search_ratio": 1000.0}),
-                        ("cbls", False, True, "cbls-nofloor", {}),
                         ("rrtconnect", False, True, None, {}), ("rrtconnect", True, False, None, {})):
                     # a new session per run: roadmaps from the cache, empty motion caches
                     try:

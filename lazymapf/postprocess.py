@@ -6,10 +6,10 @@ facade, in this order:
 1. **shortcutting** (:mod:`lazymapf.shortcut`; the ``shortcut`` setting,
    on by default; off returns the planner's raw path, as the paper reports
    it) under the evaluator that planned, within :func:`shortcut_budget`
-   after the planning time: no more than the planning time took
-   (``shortcut_search_ratio``, default 1; at least :data:`SHORTCUT_FLOOR_S`, 0.5 s)
-   and no more than ``shortcut_share`` of the time limit (default 0.25:
-   3.75 s of the default 15 s), stopping sooner when it stops improving.
+   after the planning time: no more than the planning took
+   (``shortcut_search_ratio``, default 1) and no more than ``shortcut_share``
+   of the time limit (default 0.25: 3.75 s of the default 15 s), stopping
+   sooner when it stops improving.
    The biggest cuts come first, so a short bound costs little length; but
    when the bound ends it, the answer depends on how fast the machine is
    (a large ``shortcut_search_ratio`` leaves the share only, and an answer
@@ -34,19 +34,17 @@ from .shortcut import ShortcutSettings, shortcut
 from .trajectory import DEFAULT_SAMPLE_PERIOD, time_parameterize
 from .world import World
 
-__all__ = ["SHORTCUT_FLOOR_S", "finish_plan", "shortcut_budget"]
-
-SHORTCUT_FLOOR_S = 0.5
-"""Seconds shortcutting may always take, however fast the planner was. A plan found in
-60 ms still deserves the cuts that halve the time a cell takes to execute it: on the
-bundled three-Panda scene 0.33 s of shortcutting gives a 2.0 s trajectory where a 0.06 s
-bound gave 4.5 s."""
+__all__ = ["finish_plan", "shortcut_budget"]
 
 
 def shortcut_budget(settings: PlannerSettings, planning_s: float) -> float:
-    """Seconds shortcutting may take after a plan that took ``planning_s`` to find."""
+    """Seconds shortcutting may take after a plan that took ``planning_s`` to find.
+
+    No floor: a plan found in 0.1 s gets 0.1 s (the biggest cuts come first;
+    benchmarks/README.md, issue 16, has what that reaches on the work cells).
+    """
     return min(settings.shortcut_share * settings.time_limit,
-               max(settings.shortcut_search_ratio * planning_s, SHORTCUT_FLOOR_S))
+               settings.shortcut_search_ratio * planning_s)
 
 
 def finish_plan(plan: Plan, world: World, evaluator: Evaluator, settings: PlannerSettings, *,

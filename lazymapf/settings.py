@@ -149,9 +149,8 @@ class PlannerSettings:
     ``shortcut``: shorten it by coordinated shortcutting (False: the
     planner's raw path); ``shortcut_share``: the share of ``time_limit``
     shortcutting may take after planning; ``shortcut_search_ratio``: and no more
-    than this many times the planning time (at least
-    :data:`lazymapf.postprocess.SHORTCUT_FLOOR_S`; a large value leaves
-    only the share);
+    than this many times the planning time (a large value leaves only the
+    share);
     ``velocity_scale`` and
     ``acceleration_scale``: factors in (0, 1] on the joint limits its
     trajectory is timed under.
@@ -173,7 +172,7 @@ class PlannerSettings:
                                     "share of time_limit that shortcutting may take, in (0, 1]")
     shortcut_search_ratio: float = setting(
         1.0, within(0, 1000, open_lo=True),
-        "shortcutting may take at most this many times the planning time (at least 0.5 s)")
+        "shortcutting may take at most this many times the planning time")
     velocity_scale: float = setting(1.0, fraction, "factor in (0, 1] on the joint velocity limits")
     acceleration_scale: float = setting(1.0, fraction,
                                         "factor in (0, 1] on the joint acceleration limits")
