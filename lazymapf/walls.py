@@ -36,16 +36,19 @@ MARGIN = 1e-4  # m: a vertex this deep, or less, does not count
 
 @dataclass(frozen=True)
 class Wall:
-    """Joint ``joint`` (0-based) of arm ``arm`` at ``value``: ``link`` meets ``obstacle`` there."""
+    """Joint ``joint`` (0-based; its URDF name ``joint_name``) of arm ``arm`` at ``value``:
+    ``link`` meets ``obstacle`` there, named as the scene file counts (``[[obstacles]] #1 (box)``)."""
 
     arm: int
     joint: int
     value: float
     link: str
     obstacle: str
+    joint_name: str = ""
 
     def text(self, start: float, goal: float) -> str:
-        return (f"every configuration with joint {self.joint + 1} at {self.value:.2f} rad has "
+        joint = f"joint {self.joint + 1}" + (f" ({self.joint_name})" if self.joint_name else "")
+        return (f"every configuration with {joint} at {self.value:.2f} rad has "
                 f"{self.link} inside {self.obstacle}, and a path from the start "
                 f"({start:.2f}) to the goal ({goal:.2f}) must pass that value")
 
@@ -94,6 +97,8 @@ def find_wall(world, arm: int, start: np.ndarray, goal: np.ndarray,
               deadline: float = float("inf")) -> Wall | None:
     """A wall between ``start`` and ``goal`` of arm ``arm`` among the static obstacles, if
     one is found before ``deadline`` (see the module doc); None says nothing."""
+    from .scene import _geometry_label  # obstacles named as the scene file numbers them
+
     obstacles, names = [], []
     for ob in world.obstacle_objects():
         shape, M = ob.geometry, ob.placement
@@ -103,7 +108,7 @@ def find_wall(world, arm: int, start: np.ndarray, goal: np.ndarray,
             obstacles.append(("sphere", M.rotation, M.translation, float(shape.radius)))
         else:
             continue
-        names.append(ob.name)
+        names.append(_geometry_label(world, ob.name))
     if not obstacles:
         return None
     solids = _Solids(obstacles)
@@ -141,7 +146,8 @@ def find_wall(world, arm: int, start: np.ndarray, goal: np.ndarray,
                 q[j] = t
                 hit = _wall_at(q, others, lo, hi, W[g], inside)
                 if hit is not None:
-                    return Wall(arm, j, float(t), obj.name.split("/")[-1], names[hit])
+                    return Wall(arm, j, float(t), obj.name.split("/")[-1], names[hit],
+                                world.arms[arm].robot.joint_names[j])
     return None
 
 

@@ -67,6 +67,8 @@ def test_the_planner_answers_no_solution_at_once(floor_world, tmp_path, monkeypa
     assert plan.status.value == "no_solution"
     reason = plan.to_json(["ur5"])["reason"]
     assert "joint 2" in reason and "upper_arm" in reason
+    # Named as the scene file has them: the joint by its URDF name, the floor by its table.
+    assert "shoulder_lift_joint" in reason and "[[obstacles]] #1 (box)" in reason, reason
 
 
 def test_rrtconnect_pauses_for_the_wall_test(floor_world):
