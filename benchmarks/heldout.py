@@ -6,6 +6,10 @@ and on its trajectory samples.
         # 60 scenes; seeds S+1... (default S = 9100, the set of session 3). --no-walls
         # keeps only queries that lazymapf.walls does not prove infeasible (from up to
         # 12 drawn per cell), so that the set measures solving, not proofs.
+    .venv/bin/python benchmarks/heldout.py extra DIR [--seed S] [--no-walls]
+        # kinds and mixes gen under-covers: every robot alone at a shelf, UR5 / xArm7 /
+        # iiwa14 side by side at shelves and in work cells, all four robots mixed in
+        # work cells, rings and rows, and tight cells (bases 0.55 m apart, 16-box tables).
     .venv/bin/python benchmarks/heldout.py run DIR OUT.jsonl [--filter TEXT]
     .venv/bin/python benchmarks/heldout.py one SCENE.toml    # one JSON row
 
@@ -82,6 +86,87 @@ def gen(out, seed=9100, no_walls=False):
         obs = shelf_obstacles(bases, depth=0.35, levels=(0.25, 0.6, 0.95)) + workcell_obstacles(rng, bases, 12)[1:]
         write_scenes(sample_queries([robot], bases, obs, rng, draws, yaws=[np.pi / 2]), out / f"hard-1x{robot}", "q")
 
+def extra(out, seed=9700, no_walls=False):
+    """Scenes of the shipped kinds in the mixes :func:`gen` leaves out (see the module doc)."""
+    from lazymapf import scenegen
+    from lazymapf.scenegen import (generate, sample_queries, sample_queries_sequential, workcell_bases,
+        workcell_obstacles, shelf_obstacles, rows_bases, _arm_yaw)
+    out = Path(out)
+    S = seed
+    draws = 12 if no_walls else 2
+    four = ("panda", "ur5", "xarm7", "iiwa14")
+
+    def write_scenes(scenes, name):
+        if no_walls:
+            scenes = without_walls(scenes, 2)
+            print(name, len(scenes), "wall-free queries", flush=True)
+        if scenes:
+            scenegen.write_scenes(scenes, out / name, "q")
+
+    def cell(robots, bases, yaws, obs, rng, name, sequential=True):
+        sampler = sample_queries_sequential if sequential else sample_queries
+        try:
+            write_scenes(sampler(robots, bases, obs, rng, draws, yaws=yaws), name)
+        except RuntimeError as exc:  # no free queries in this cell: say so, go on
+            print(name, "skipped:", exc, flush=True)
+    for robot in four:
+        S += 1
+        write_scenes(generate("shelf", robot, draws, S, arms=1), f"shelf-1x{robot}")
+    S += 1
+    rng = np.random.default_rng(S)
+    bases = workcell_bases(1, spacing=0.7, layout="line")
+    obs = shelf_obstacles(bases, depth=0.35, levels=(0.25, 0.6, 0.95)) + workcell_obstacles(rng, bases, 12)[1:]
+    cell(["iiwa14"], bases, [np.pi / 2], obs, rng, "hard-1xiiwa14", sequential=False)
+    for robot in ("ur5", "xarm7", "iiwa14"):
+        for arms in (2, 3):
+            S += 1
+            rng = np.random.default_rng(S)
+            bases = workcell_bases(arms, spacing=0.7, layout="line")
+            cell([robot] * arms, bases, [np.pi / 2] * arms, shelf_obstacles(bases), rng, f"shelf-{arms}x{robot}")
+    S += 1
+    rng = np.random.default_rng(S)
+    bases = workcell_bases(4, spacing=0.7, layout="line")
+    cell(list(four), bases, [np.pi / 2] * 4, shelf_obstacles(bases), rng, "shelf-4xmixed4")
+    for robot in ("iiwa14", "xarm7", "ur5"):
+        for arms in (3, 4):
+            S += 1
+            rng = np.random.default_rng(S)
+            bases = workcell_bases(arms, spacing=0.7)
+            cell([robot] * arms, bases, [_arm_yaw(b) for b in bases], workcell_obstacles(rng, bases, 4), rng,
+                 f"workcell-{arms}x{robot}")
+    for arms in (4, 5):
+        S += 1
+        rng = np.random.default_rng(S)
+        bases = workcell_bases(arms, spacing=0.7)
+        cell([four[i % 4] for i in range(arms)], bases, [_arm_yaw(b) for b in bases],
+             workcell_obstacles(rng, bases, 4), rng, f"workcell-{arms}xmixed4")
+    for layout in ("ring", "rows"):
+        for arms in (6, 8, 10):
+            S += 1
+            rng = np.random.default_rng(S)
+            if layout == "ring":
+                bases = workcell_bases(arms, spacing=0.75, layout="ring"); yaws = [_arm_yaw(b) for b in bases]
+            else:
+                bases, yaws = rows_bases(arms, spacing=0.75, gap=1.2)
+            cell([four[i % 4] for i in range(arms)], bases, yaws, workcell_obstacles(rng, bases, 4), rng,
+                 f"{layout}-{arms}xmixed4")
+    for arms in (6, 8):
+        S += 1
+        rng = np.random.default_rng(S)
+        bases = workcell_bases(arms, spacing=0.75, layout="ring")
+        cell(["iiwa14"] * arms, bases, [_arm_yaw(b) for b in bases], workcell_obstacles(rng, bases, 4), rng,
+             f"ring-{arms}xiiwa14")
+    for arms in (3, 4):  # tight: neighbours 0.55 m apart
+        S += 1
+        rng = np.random.default_rng(S)
+        bases = workcell_bases(arms, spacing=0.55)
+        cell(["panda"] * arms, bases, [_arm_yaw(b) for b in bases], workcell_obstacles(rng, bases, 6), rng,
+             f"tight-{arms}xpanda")
+    for robot in four:
+        S += 1
+        write_scenes(generate("tabletop", robot, draws, S, boxes=16), f"tabletop-{robot}-b16")
+
+
 def run_one(path):
     import lazymapf
     from lazymapf.scene import load_scene
@@ -109,6 +194,9 @@ if __name__ == "__main__":
     if sys.argv[1] == "gen":
         seed = int(sys.argv[sys.argv.index("--seed") + 1]) if "--seed" in sys.argv else 9100
         gen(sys.argv[2], seed, "--no-walls" in sys.argv)
+    elif sys.argv[1] == "extra":
+        seed = int(sys.argv[sys.argv.index("--seed") + 1]) if "--seed" in sys.argv else 9700
+        extra(sys.argv[2], seed, "--no-walls" in sys.argv)
     elif sys.argv[1] == "one":
         print(json.dumps(run_one(sys.argv[2])))
     else:
