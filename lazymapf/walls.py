@@ -37,7 +37,9 @@ MARGIN = 1e-4  # m: a vertex this deep, or less, does not count
 @dataclass(frozen=True)
 class Wall:
     """Joint ``joint`` (0-based; its URDF name ``joint_name``) of arm ``arm`` at ``value``:
-    ``link`` meets ``obstacle`` there, named as the scene file counts (``[[obstacles]] #1 (box)``)."""
+    ``link`` meets ``obstacle`` there, named as the scene file counts (``[[obstacles]] #1 (box)``;
+    ``... or [[obstacles]] #4 (box)`` when it meets one for some values of the other joint and
+    another elsewhere)."""
 
     arm: int
     joint: int
@@ -146,28 +148,31 @@ def find_wall(world, arm: int, start: np.ndarray, goal: np.ndarray,
                 q[j] = t
                 hit = _wall_at(q, others, lo, hi, W[g], inside)
                 if hit is not None:
-                    return Wall(arm, j, float(t), obj.name.split("/")[-1], names[hit],
+                    # The link meets one obstacle for some values of the other joint and
+                    # another elsewhere: all of them are named.
+                    met = " or ".join(names[n] for n in hit)
+                    return Wall(arm, j, float(t), obj.name.split("/")[-1], met,
                                 world.arms[arm].robot.joint_names[j])
     return None
 
 
-def _wall_at(q: np.ndarray, others: list[int], lo, hi, weights, inside) -> int | None:
-    """The obstacle the link is always inside at ``q`` whatever the joints ``others`` (at
-    most one) do, or None."""
+def _wall_at(q: np.ndarray, others: list[int], lo, hi, weights, inside) -> list[int] | None:
+    """The obstacles the link is always inside one of at ``q`` whatever the joints ``others``
+    (at most one) do (each interval of ``q_k`` certifies one), or None."""
     if not others:
         depth, which = inside(q)
-        return which if depth > MARGIN else None
+        return [which] if depth > MARGIN else None
     k = others[0]
-    first = None
+    found: set[int] = set()
     stack = [(0.5 * (lo[k] + hi[k]), 0.5 * (hi[k] - lo[k]))]
     while stack:
         c, h = stack.pop()
         q[k] = c
         depth, which = inside(q)
         if depth > weights[k] * h + MARGIN:
-            first = which if first is None else first
+            found.add(which)
             continue
         if depth <= MARGIN or h / 2 < MIN_HALF_WIDTH:
             return None  # not inside here, or too close to the surface to certify
         stack += [(c - h / 2, h / 2), (c + h / 2, h / 2)]
-    return first
+    return sorted(found)

@@ -43,6 +43,19 @@ def test_a_wall_between_two_turns_of_the_shoulder(floor_world):
         assert not ev.config_valid(0, q)
 
 
+def test_a_wall_names_every_obstacle_it_rests_on():
+    """Pointing at a box the upper arm is deeper in the box than in the floor: the proof
+    uses both, and the message names both (it once named whichever came first)."""
+    floor = make_obstacle("box", se3([0.0, 0.0, -0.025]), size=[3.0, 3.0, 0.05])
+    box = make_obstacle("box", se3([0.45, 0.0, 0.25]), size=[0.3, 0.3, 0.5])
+    world = World([(load_robot("ur5"), se3([0.0, 0.0, 0.0]))], [floor, box])
+    goal = UP.copy()
+    goal[1] += 2 * np.pi
+    wall = find_wall(world, 0, UP, goal)
+    assert wall is not None and wall.joint_name == "shoulder_lift_joint"
+    assert wall.obstacle == "[[obstacles]] #1 (box) or [[obstacles]] #2 (box)", wall.obstacle
+
+
 def test_no_wall_where_a_path_exists(floor_world):
     goal = UP.copy()
     goal[0] += 3.0  # a turn of the base joint only
