@@ -48,6 +48,10 @@ if TYPE_CHECKING:
     from .pairfilter import PairFilter
 
 DEFAULT_RESOLUTION = 0.05
+DEFAULT_SCREEN_FACTOR = 4.0
+"""A deferred search's screen samples motions this many resolutions apart: certifying the
+answer makes it as sound as any spacing, and the coarse screen checks about a third of the
+samples (benchmarks/README.md, issue 18)."""
 
 
 class CollisionChecker:
@@ -213,14 +217,6 @@ class CertifiedMotions:
         ok, n = self._past_samples(q0, q1)
         return ok, visited + n
 
-    def certify(self, q0: np.ndarray, q1: np.ndarray) -> tuple[bool, int]:
-        """:meth:`motion_free` for a motion whose samples are known free (step 2 skipped)."""
-        ok, visited = self.swept.motion_free(q0, q1)
-        if ok:
-            return True, visited
-        ok, n = self._past_samples(q0, q1)
-        return ok, visited + n
-
     def _past_samples(self, q0: np.ndarray, q1: np.ndarray) -> tuple[bool, int]:
         """Steps 3-4, for a motion the first try left and whose samples are free."""
         visited = 0
@@ -304,6 +300,7 @@ class Evaluator:
         # are free but which are not certified yet. A sampled collision goes
         # straight to the caches above (it is a certified collision too).
         self.screening_active = False
+        self._screen_spacing: float | None = None
         self._screened: dict[tuple, bool] = {}
         self._screened_pairs: dict[tuple, bool] = {}
         self._collision: dict[Scope, CollisionChecker] = {}
@@ -345,24 +342,31 @@ class Evaluator:
                     checker.exact  # noqa: B018 (a cached property: built now)
 
     @contextmanager
-    def screening(self) -> Iterator[None]:
+    def screening(self, spacing: float | None = None) -> Iterator[None]:
         """Answer motions and pairs by the sampled check until certified (certified evaluators).
 
         Inside, ``motion_valid`` and ``arms_apart`` answer "free" for a motion
-        whose samples are free and that is not known to collide; outside, they
-        certify as always (a screened motion then skips its sampled step). A
-        sampled collision is a certified collision, so a search on screened
-        answers never drops a certified-free motion. No-op for a sampled
-        evaluator. Composite motions are always certified.
+        whose samples, at most ``spacing`` apart (default: the resolution), are
+        free and that is not known to collide; outside, they certify as always.
+        A sampled collision is a certified collision at any spacing, so a search
+        on screened answers never drops a certified-free motion. A coarser
+        screen checks fewer samples per motion and lets more colliding motions
+        through, to fail their certificate later. No-op for a sampled evaluator
+        (and inside a screening already active: its spacing holds). Composite
+        motions are always certified.
         """
         if not self.certified or self.screening_active:
             yield
             return
+        if spacing is not None and not spacing > 0:
+            raise ValueError(f"screening spacing must be positive, got {spacing}")
         self.screening_active = True
+        self._screen_spacing = spacing
         try:
             yield
         finally:
             self.screening_active = False
+            self._screen_spacing = None
 
     @contextmanager
     def certifying(self) -> Iterator[None]:
@@ -405,13 +409,10 @@ class Evaluator:
                                 partial(certified_checker, self.world, *scope), FINE_INFLATION)
 
     def _timed_motion(self, checker: MotionChecker, q0: np.ndarray, q1: np.ndarray,
-                      how: str = "motion_free", **kwargs: float | None) -> bool:
-        """One real motion check, its time and visited configurations counted.
-
-        ``how``: the checker's method (``certify`` for a motion already screened free).
-        """
+                      **kwargs: float | None) -> bool:
+        """One real motion check, its time and visited configurations counted."""
         t0 = time.perf_counter()
-        ok, checked = getattr(checker, how)(q0, q1, **kwargs)
+        ok, checked = checker.motion_free(q0, q1, **kwargs)
         self.counters.config_checks += checked
         self.counters.time_s += time.perf_counter() - t0
         return ok
@@ -447,7 +448,7 @@ class Evaluator:
                 self.counters.cache_hits += 1
                 return screened
             self.counters.edge_evaluations += 1
-            ok = self._samples_free(((i,), True), q0, q1)
+            ok = self._samples_free(((i,), True), q0, q1, self._screen_spacing)
             if ok:
                 self._screened[key] = True
             else:
@@ -456,10 +457,9 @@ class Evaluator:
         self.counters.edge_evaluations += 1
         if screened:
             self.counters.certifications += 1
-            ok = self._timed_motion(self._arm[i], q0, q1, "certify")
+        ok = self._timed_motion(self._arm[i], q0, q1)
+        if screened:
             self._screened[key] = ok  # a failed certificate is seen by later screening
-        else:
-            ok = self._timed_motion(self._arm[i], q0, q1)
         if self.cache_enabled or screened is not None:
             self._motion_cache[key] = ok
         return ok
@@ -564,7 +564,7 @@ class Evaluator:
         checker = self._motion_checker(((i, k), False))
         q0, q1 = np.concatenate([qi0, qk0]), np.concatenate([qi1, qk1])
         if self.screening_active:
-            ok = self._samples_free(((i, k), False), q0, q1)
+            ok = self._samples_free(((i, k), False), q0, q1, self._screen_spacing)
             if ok:
                 self._screened_pairs[key] = True
             else:
@@ -572,10 +572,9 @@ class Evaluator:
             return ok
         if screened:
             self.counters.pair_certifications += 1
-            ok = self._timed_motion(checker, q0, q1, "certify")
+        ok = self._timed_motion(checker, q0, q1)
+        if screened:
             self._screened_pairs[key] = ok
-        else:
-            ok = self._timed_motion(checker, q0, q1)
         if self.cache_enabled or screened is not None:
             self._pair_cache[key] = ok
         return ok

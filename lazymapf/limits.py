@@ -48,6 +48,9 @@ MIN_RESOLUTION, MAX_RESOLUTION = 0.005, 0.2
 Below it one motion check of a long composite motion (RRT-Connect) takes longer
 than the 0.1 s a time limit may be overshot; above it a link 1 m long moves 20 cm
 between samples, and a sampled check no longer means "collision free"."""
+MAX_SCREEN_FACTOR = 100.0
+"""Largest step of deferred certification's sampled screen, in multiples of the
+resolution (the screen stays sound at any step: certification decides)."""
 
 # Roadmaps.
 MAX_VERTICES = 100_000

@@ -11,12 +11,13 @@ planning time only, ``Plan.stats`` the query's work only.
 
 Deferred certification (the ``deferred_certification`` setting of the roadmap
 planners, with a certified evaluator): the search runs on the evaluator's
-sampled screening (:meth:`~lazymapf.evaluator.Evaluator.screening`), then
-every motion of the answer and every arm pair at every step is certified.
+sampled screening (:meth:`~lazymapf.evaluator.Evaluator.screening`, samples
+``screen_factor`` resolutions apart), then every motion of the answer and
+every arm pair at every step is certified.
 A motion or pair that fails its certificate is a collision in the
 evaluator's caches from then on, and the search runs again, until an answer
 certifies (or the deadline passes). A sampled collision is a certified
-collision, so the screened search never loses a certified-free motion: each
+collision (at any spacing), so the screened search never loses a certified-free motion: each
 round's answer costs at most the certified optimum (eps = 1), and the one
 returned is certified, so it is optimal under certified checks, as the
 eagerly certified search's answer is.
@@ -168,7 +169,8 @@ class Planner:
         rounds = 0
         while True:
             rounds += 1
-            with evaluator.screening():
+            spacing = evaluator.resolution * getattr(settings, "screen_factor", 1.0)
+            with evaluator.screening(spacing):
                 out = self._solve(problem, evaluator, settings, deadline)
             stats.add(out.stats)
             out.stats = stats

@@ -13,7 +13,8 @@ Hierarchy::
     PlannerSettings           time_limit, seed, resolution, certified, shortcut,
                               shortcut_share, shortcut_search_ratio, velocity_scale,
                               acceleration_scale (every planner)
-    +-- SearchSettings        + eps, n, fallback, fallback_after, deferred_certification
+    +-- SearchSettings        + eps, n, fallback, fallback_after, deferred_certification,
+    |                           screen_factor
     |                           (roadmap searches: leastar, astar, lazysp)
     |   +-- CBSSettings       + focal_w, wait_cost, max_ct_nodes,  (cbs, cbls)
     |                           high_level, prioritized, prioritized_ct_nodes, prioritized_after,
@@ -31,7 +32,7 @@ from typing import Any
 
 from . import limits
 from .completion import DEFAULT_SUSPECT_AFTER, FALLBACKS, fallback_method
-from .evaluator import DEFAULT_RESOLUTION
+from .evaluator import DEFAULT_RESOLUTION, DEFAULT_SCREEN_FACTOR
 from .roadmap.params import DEFAULT_N
 
 DEFAULT_TIME_LIMIT = 15.0
@@ -216,7 +217,11 @@ class SearchSettings(PlannerSettings):
     ``deferred_certification`` (with ``certified``): search on the sampled
     check and certify only the answer's motions and arm pairs, searching again
     when one fails (:mod:`lazymapf.problem`); the answer is certified and, at
-    eps = 1, as cheap as the eagerly certified search's.
+    eps = 1, as cheap as the eagerly certified search's. ``screen_factor``: the
+    screen samples every motion at most ``screen_factor * resolution`` apart. A
+    sampled collision is a collision at any spacing, so a coarse screen is as
+    sound and, at eps = 1, as optimal; it checks fewer samples per motion and lets a
+    few more colliding motions through to fail their certificate.
     """
 
     eps: float = setting(1.0, within(1, limits.MAX_EPS),
@@ -234,6 +239,9 @@ class SearchSettings(PlannerSettings):
                                            "with certified checks: search on sampled checks and "
                                            "certify only the answer (false: certify every motion "
                                            "the search checks)")
+    screen_factor: float = setting(DEFAULT_SCREEN_FACTOR, within(1, limits.MAX_SCREEN_FACTOR),
+                                   "with deferred certification: the sampled screen's step, in "
+                                   "multiples of resolution (1: the plain check's samples)")
 
 
 @dataclass(frozen=True)

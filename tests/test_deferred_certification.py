@@ -196,3 +196,48 @@ def test_after_the_fallback_a_failed_certificate_costs_a_search_not_a_round(road
                     assert_certified(world, plan, resolution)
     assert max(rounds["off"]) > 1
     assert set(rounds["rrtconnect"]) == {1}
+
+
+@pytest.mark.parametrize("planner", ["leastar", "lazysp"])
+def test_the_screen_step_changes_the_work_not_the_answer(roadmaps, planner):
+    """``screen_factor`` 1, the default and 16 (a screen of a few samples per motion):
+    at eps = 1 the same cost, every answer certified; the coarser the screen, the more
+    often it lets a colliding motion through to its certificate (rounds), never a
+    different optimum."""
+    rounds = {}
+    for world, roadmap, start, goal in single_arm_cases(roadmaps):
+        problem = Problem(world, [start], [goal])
+        costs = {}
+        for factor in (1.0, SearchSettings().screen_factor, 16.0):
+            settings = SearchSettings(fallback="off", time_limit=60.0, screen_factor=factor)
+            plan = make_planner(planner, [roadmap]).plan(problem, Evaluator(world, certified=True),
+                                                         settings)
+            costs[factor] = plan.cost
+            if plan.solved:
+                assert_certified(world, plan, settings.resolution)
+                rounds.setdefault(factor, []).append(plan.extra["certification_rounds"])
+        assert len(set(np.isfinite(list(costs.values())))) == 1
+        assert max(costs.values()) == pytest.approx(min(costs.values()), rel=1e-9, abs=1e-12)
+    assert rounds and max(rounds[16.0]) >= max(rounds[1.0])
+
+
+def test_screening_samples_at_its_spacing(roadmaps):
+    """A screened motion is checked at the screen's samples (its count of configurations
+    is the coarse grid's), then certified on its own terms outside the context."""
+    from lazymapf.interpolation import motion_samples
+
+    robot, _ = roadmaps["panda"]
+    world = World([(robot, se3([0, 0, 0]))], [])
+    q0 = np.array([-1.2, 0.3, 0.0, -1.8, 0.0, 2.0, 0.8])
+    q1 = np.array([-0.2, 0.1, 0.3, -1.5, 0.2, 1.8, 0.5])
+    for spacing in (0.05, 0.2, 0.8):
+        ev = Evaluator(world, certified=True)
+        with ev.screening(spacing):
+            assert ev.motion_valid(0, q0, q1)
+        assert ev.counters.config_checks == len(motion_samples(q0, q1, spacing))
+        assert ev.motion_valid(0, q0, q1) and ev.counters.certifications == 1
+    with pytest.raises(ValueError, match="spacing"):
+        with Evaluator(world, certified=True).screening(0.0):
+            pass
+    with pytest.raises(Exception, match="screen_factor"):
+        SearchSettings(screen_factor=0.5)
