@@ -3,14 +3,15 @@
 For every problem and planner, runs the sampled check (``plain``), certified
 checks on every motion the search asks about (``eager``,
 ``deferred_certification = false``) and deferred certification (``deferred``,
-the default), each with a fresh evaluator, one after the other, and prints per
+the default; ``deferred/F`` for each ``--screen-factors`` F, the screen's step
+in resolutions), each with a fresh evaluator, one after the other, and prints per
 planner and mode the median query time, the median ratio to plain, the share
 of query time spent outside collision checks (``1 - evaluator time / query
 time``) and the median edge evaluations (both tiers; certificates alone in
 brackets). Every evaluator builds its checkers and certificates before the
 planner's clock starts (``Evaluator.prepare(..., certificates=True)``).
 
-    python benchmarks/certify_modes.py --single 10000 --multi 10000
+    python benchmarks/certify_modes.py --single 10000 --multi 10000 [--screen-factors 1 4]
 """
 
 from __future__ import annotations
@@ -25,12 +26,11 @@ from lazymapf.session import Session
 from lazymapf.validate import dense_contacts
 
 HERE = Path(__file__).parent
-MODES = ("plain", "eager", "deferred")
-
-
 def run(session: Session, planner: str, n: int, eps: float, mode: str) -> dict:
     overrides = {"n": n, "eps": eps, "certified": mode != "plain", "shortcut": False,
-                 "deferred_certification": mode == "deferred"}
+                 "deferred_certification": mode.startswith("deferred")}
+    if mode.startswith("deferred/"):
+        overrides["screen_factor"] = float(mode.split("/")[1])
     name, settings = session.settings(planner, overrides)
     pl = session.planner(name, settings)
     ev = Evaluator(session.world, resolution=settings.resolution, certified=mode != "plain")
@@ -48,7 +48,7 @@ def run(session: Session, planner: str, n: int, eps: float, mode: str) -> dict:
 
 def report(label: str, rows: dict[str, list[dict]]) -> None:
     plain = rows["plain"]
-    for mode in MODES:
+    for mode in rows:
         rs = rows[mode]
         ratio = statistics.median(r["time"] / p["time"] for r, p in zip(rs, plain))
         print(f"| {label} | {mode} | {statistics.median(r['time'] for r in rs) * 1e3:.0f} ms | "
@@ -57,9 +57,12 @@ def report(label: str, rows: dict[str, list[dict]]) -> None:
               f"({statistics.median(r['cert'] for r in rs):.0f}) | "
               f"{sum(r['solved'] for r in rs)}/{len(rs)} | {sum(r['contacts'] for r in rs)} |",
               flush=True)
-    costs = [(r["cost"], e["cost"]) for r, e in zip(rows["deferred"], rows["eager"]) if r["solved"]]
-    if any(abs(a - b) > 1e-9 * max(1.0, abs(b)) for a, b in costs):
-        print(f"  ({label}: deferred and eager costs differ: {costs})")
+    for mode in rows:
+        if not mode.startswith("deferred"):
+            continue
+        costs = [(r["cost"], e["cost"]) for r, e in zip(rows[mode], rows["eager"]) if r["solved"]]
+        if any(abs(a - b) > 1e-9 * max(1.0, abs(b)) for a, b in costs):
+            print(f"  ({label}: {mode} and eager costs differ: {costs})")
 
 
 def main() -> None:
@@ -68,16 +71,20 @@ def main() -> None:
     ap.add_argument("--multi", type=int, nargs="*", default=[10000], help="roadmap sizes, CBLS")
     ap.add_argument("--planners", nargs="*", default=["leastar", "lazysp", "astar"])
     ap.add_argument("--queries", type=int, default=3)
+    ap.add_argument("--screen-factors", type=float, nargs="*", default=[],
+                    help="deferred runs at these screen steps (default: the setting's default only)")
     args = ap.parse_args()
+    modes = ["plain", "eager"] + ([f"deferred/{f:g}" for f in args.screen_factors]
+                                  if args.screen_factors else ["deferred"])
     print("| problems | mode | median time | /plain | outside checks | edges (certificates) "
           "| solved | contacts |\n|---|---|---|---|---|---|---|---|")
     singles = generate("tabletop", "panda", args.queries, 208, boxes=8)
     for n in args.single:
         for planner in args.planners:
-            rows: dict[str, list[dict]] = {m: [] for m in MODES}
+            rows: dict[str, list[dict]] = {m: [] for m in modes}
             for scene in singles:
                 s = Session(scene)
-                for mode in MODES:
+                for mode in modes:
                     rows[mode].append(run(s, planner, n, 1.0, mode))
             report(f"{planner}, Panda tabletop, N={n}", rows)
     multis = [("three_pandas", [HERE.parent / "lazymapf/scenes/three_pandas.toml"], 1.0)]
@@ -87,10 +94,10 @@ def main() -> None:
                        eps))
     for n in args.multi:
         for label, paths, eps in multis:
-            rows = {m: [] for m in MODES}
+            rows = {m: [] for m in modes}
             for path in paths:
                 s = Session(path)
-                for mode in MODES:
+                for mode in modes:
                     rows[mode].append(run(s, "cbls", n, eps, mode))
             report(f"cbls, {label}, eps {eps:g}, N={n}", rows)
 
