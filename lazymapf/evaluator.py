@@ -48,10 +48,6 @@ if TYPE_CHECKING:
     from .pairfilter import PairFilter
 
 DEFAULT_RESOLUTION = 0.05
-DEFAULT_SCREEN_FACTOR = 4.0
-"""A deferred search's screen samples motions this many resolutions apart: certifying the
-answer makes it as sound as any spacing, and the coarse screen checks about a third of the
-samples (benchmarks/README.md, issue 18)."""
 
 
 class CollisionChecker:

@@ -169,8 +169,8 @@ class Planner:
         rounds = 0
         while True:
             rounds += 1
-            spacing = evaluator.resolution * getattr(settings, "screen_factor", 1.0)
-            with evaluator.screening(spacing):
+            factor = screen_factor(problem.num_arms, getattr(settings, "screen_factor", None))
+            with evaluator.screening(evaluator.resolution * factor):
                 out = self._solve(problem, evaluator, settings, deadline)
             stats.add(out.stats)
             out.stats = stats
@@ -196,6 +196,28 @@ class Planner:
 
     def _verify(self, plan: Plan, problem: Problem, evaluator: Evaluator) -> None:
         """Check a solved plan after the clock stopped (not counted in its stats)."""
+
+
+COARSE_SCREEN_FACTOR = 4.0
+COARSE_SCREEN_MAX_ARMS = 3
+
+
+def screen_factor(num_arms: int, setting: float | None = None) -> float:
+    """The screen's step of a deferred search, in resolutions: ``setting`` if given, else
+    :data:`COARSE_SCREEN_FACTOR` for up to :data:`COARSE_SCREEN_MAX_ARMS` arms and 1 beyond.
+
+    A coarse screen checks a third of the samples, but lets more colliding motions
+    through to fail their certificate, and a failed certificate costs a round of the
+    whole search. With 1-3 arms rounds are cheap and the coarse screen wins (LEA* on
+    Panda tabletops 0.66x instead of 1.08x the plain check's time, CBLS on 3-Panda cells
+    0.77x instead of 0.93x); from 4 arms on answers have many motions to fail and a
+    round of the constraint tree or of prioritized planning costs seconds: on 29
+    held-out 4-10 arm cells the coarse screen took 10 plans to a second round instead of 3,
+    and as long in all (benchmarks/README.md, issue 18).
+    """
+    if setting is not None:
+        return float(setting)
+    return COARSE_SCREEN_FACTOR if num_arms <= COARSE_SCREEN_MAX_ARMS else 1.0
 
 
 def certify_answer(evaluator: Evaluator, paths: Sequence[np.ndarray],

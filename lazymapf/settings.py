@@ -32,7 +32,7 @@ from typing import Any
 
 from . import limits
 from .completion import DEFAULT_SUSPECT_AFTER, FALLBACKS, fallback_method
-from .evaluator import DEFAULT_RESOLUTION, DEFAULT_SCREEN_FACTOR
+from .evaluator import DEFAULT_RESOLUTION
 from .roadmap.params import DEFAULT_N
 
 DEFAULT_TIME_LIMIT = 15.0
@@ -218,7 +218,8 @@ class SearchSettings(PlannerSettings):
     check and certify only the answer's motions and arm pairs, searching again
     when one fails (:mod:`lazymapf.problem`); the answer is certified and, at
     eps = 1, as cheap as the eagerly certified search's. ``screen_factor``: the
-    screen samples every motion at most ``screen_factor * resolution`` apart. A
+    screen samples every motion at most ``screen_factor * resolution`` apart
+    (None: :func:`lazymapf.problem.screen_factor`'s choice by arm count). A
     sampled collision is a collision at any spacing, so a coarse screen is as
     sound and, at eps = 1, as optimal; it checks fewer samples per motion and lets a
     few more colliding motions through to fail their certificate.
@@ -239,9 +240,10 @@ class SearchSettings(PlannerSettings):
                                            "with certified checks: search on sampled checks and "
                                            "certify only the answer (false: certify every motion "
                                            "the search checks)")
-    screen_factor: float = setting(DEFAULT_SCREEN_FACTOR, within(1, limits.MAX_SCREEN_FACTOR),
-                                   "with deferred certification: the sampled screen's step, in "
-                                   "multiples of resolution (1: the plain check's samples)")
+    screen_factor: float | None = setting(None, optional(within(1, limits.MAX_SCREEN_FACTOR)),
+                                          "with deferred certification: the sampled screen's "
+                                          "step, in multiples of resolution (1: the plain "
+                                          "check's samples; default: 4 up to 3 arms, else 1)")
 
 
 @dataclass(frozen=True)

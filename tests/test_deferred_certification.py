@@ -208,7 +208,7 @@ def test_the_screen_step_changes_the_work_not_the_answer(roadmaps, planner):
     for world, roadmap, start, goal in single_arm_cases(roadmaps):
         problem = Problem(world, [start], [goal])
         costs = {}
-        for factor in (1.0, SearchSettings().screen_factor, 16.0):
+        for factor in (1.0, None, 16.0):  # None: the default, 4 for one arm
             settings = SearchSettings(fallback="off", time_limit=60.0, screen_factor=factor)
             plan = make_planner(planner, [roadmap]).plan(problem, Evaluator(world, certified=True),
                                                          settings)
@@ -241,3 +241,11 @@ def test_screening_samples_at_its_spacing(roadmaps):
             pass
     with pytest.raises(Exception, match="screen_factor"):
         SearchSettings(screen_factor=0.5)
+
+
+def test_the_default_screen_is_coarse_for_few_arms_only():
+    from lazymapf.problem import COARSE_SCREEN_FACTOR, COARSE_SCREEN_MAX_ARMS, screen_factor
+
+    assert [screen_factor(n) for n in (1, COARSE_SCREEN_MAX_ARMS)] == [COARSE_SCREEN_FACTOR] * 2
+    assert screen_factor(COARSE_SCREEN_MAX_ARMS + 1) == 1.0
+    assert screen_factor(8, 2.5) == screen_factor(1, 2.5) == 2.5
