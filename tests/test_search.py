@@ -592,7 +592,7 @@ def leastar_per_edge(graph, valid, eps: float, constraints, wait_cost: float):
     found, best = -1, float("inf")
     if labels.accepts(0):
         found = 0
-    else:
+    elif not spt.hopeless:  # no acceptable arrival: nothing to search (tested on its own)
         expand(0, h[graph.start])
     while heap:
         item = heappop(heap)
@@ -681,3 +681,24 @@ def test_arrival_deadline_evaluates_no_dead_end(seed, slack, wait_cost):
         res = search(gr, toy.valid, constraints=cons, wait_cost=wait_cost)
         assert res.solved
         assert all(x == gr.goal or hops[x] <= by - 1 for _, x in toy.calls), search.__name__
+
+
+@pytest.mark.parametrize("search", [astar, leastar])
+def test_contradictory_goal_constraints_evaluate_nothing(search):
+    """A goal wait through the arrival deadline (CBS's two target-conflict
+    branches, inherited by one node), or forbidden forever: no arrival can end
+    the plan, so the search answers no solution without evaluating an edge."""
+    toy = Toy(3, n=30, dim=3, p_invalid=0.0)
+    gr = toy.graph
+    plain = search(gr, toy.valid)
+    assert plain.solved
+    for cons in (ConstraintSet(frozenset({(gr.goal, gr.goal, 5)}), 5),
+                 ConstraintSet(frozenset({(gr.goal, gr.goal, 2, FOREVER)}))):
+        toy.reset()
+        res = search(gr, toy.valid, constraints=cons)
+        assert res.status is Status.NO_SOLUTION and toy.calls == []
+        assert spacetime_reference(toy, cons) == float("inf")
+    toy.reset()  # one step later the deadline leaves room: solved as before
+    cons = ConstraintSet(frozenset({(gr.goal, gr.goal, 5)}), 6 + len(plain.vertices))
+    res = search(gr, toy.valid, constraints=cons)
+    assert res.solved and toy.calls

@@ -51,7 +51,8 @@ def astar_core(graph: SearchGraph, valid: EdgeValid, eps: float,
     # Ties on f go to the larger g (deeper, closer to the goal), then the
     # smaller state key; LEA* orders its edges consistently (Proposition 3).
     # A successor's f is snapped to its source's within rounding (.keys).
-    heap = [(h[start], -0.0, labels.key(0), 0)]
+    # With no acceptable arrival (SpaceTime.hopeless) there is nothing to evaluate.
+    heap = [] if st.hopeless else [(h[start], -0.0, labels.key(0), 0)]
     pushes = pops = expansions = 0
     status, found = Status.NO_SOLUTION, -1
     while heap:

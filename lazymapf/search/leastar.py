@@ -120,7 +120,7 @@ def leastar_core(graph: SearchGraph, valid: EdgeValid, eps: float,
     best = float("inf")  # key (f) of the best accepted goal label so far
     if labels.accepts(0):
         status, found = Status.SOLVED, 0
-    else:
+    elif not st.hopeless:  # else no label can be accepted: nothing to evaluate
         expand(0, h[graph.start])
     status_of = labels.status
     dominated = labels.dominated

@@ -99,6 +99,7 @@ class SpaceTime:
         "blocked_forever",
         "goal",
         "goal_from",
+        "hopeless",
         "horizon",
         "moves",
         "moves_from",
@@ -143,6 +144,11 @@ class SpaceTime:
         gw = self.waits.get(goal)
         # Earliest arrival time at the goal after which the arm may wait forever.
         self.goal_from = NEVER if (goal, goal) in forever else (gw[-1] + 1 if gw else 0)
+        # No arrival can end the plan: the goal may never be waited at for good, or
+        # only after the deadline (CBS gives an arm at its goal both a goal wait and
+        # an arrival deadline on different branches; a node can inherit both).
+        self.hopeless = self.goal_from == NEVER or (self.arrive_by is not None
+                                                    and self.goal_from > self.arrive_by)
 
     def interval(self, v: int, a: int) -> int:
         """Id of v's safe interval containing time a.
