@@ -287,7 +287,7 @@ class CBSSettings(SearchSettings):
         "searches of one arm in one priority order before that order is given up at first "
         "(doubling each time it is; 0: no bound)")
     composite_after: float = setting(
-        0.5, fraction,
+        0.2, fraction,
         "share of the time limit after which RRT-Connect in the composite space of all arms "
         "gets a turn, with the fallback on (1: never)")
 

@@ -46,7 +46,9 @@ Many arms (settings of :class:`~lazymapf.settings.CBSSettings`):
     used ``prioritized_after`` of the time limit without an answer, prioritized
     planning (:mod:`.prioritized`, each arm searched at most
     ``prioritized_searches`` times per order at first, 0 = no bound) gets half of the
-    remaining time; if it finds no answer, CBS goes on where it was. On the
+    remaining time (``FALLBACK_SHARE``; with fewer than ``prioritized_from_arms`` arms a
+    quarter, ``FEW_ARMS_FALLBACK_SHARE``, so that the composite turn after it has time of
+    its own); if it finds no answer, CBS goes on where it was. On the
     6-10 arm cells prioritized planning from the root answered most problems
     sooner than the tree did (benchmarks/README.md, issue 17). When
     ``max_ct_nodes`` cuts the tree off, the fallback gets all the time left.
@@ -56,7 +58,7 @@ Many arms (settings of :class:`~lazymapf.settings.CBSSettings`):
     With ``prioritized=False`` (and ``composite_after = 1``) every answer at
     eps = 1 is optimal.
 ``composite_after``
-    Default 0.5. With the completion fallback on, once that share of the time
+    Default 0.2. With the completion fallback on, once that share of the time
     limit has passed without an answer (and after the prioritized turn),
     RRT-Connect in the composite space of all arms
     (:func:`lazymapf.completion.composite_rrtconnect`, certified checks) gets
@@ -98,8 +100,11 @@ from .prioritized import prioritized
 
 LowLevel = Callable[..., SearchResult]
 ExternalConflicts = Callable[[int, list, np.ndarray], list]
-# Of the time left when the fallback's turn comes, its share (CBS resumes after it).
+# Of the time left when the fallback's turn comes, its share (CBS resumes after it):
+# with prioritized_from_arms arms or more it is the main method, with fewer it is one
+# of two fallbacks, and the composite turn after it needs time of its own.
 FALLBACK_SHARE = 0.5
+FEW_ARMS_FALLBACK_SHARE = 0.25
 # Of the time left when the composite turn comes, its share (CBS resumes after it).
 COMPOSITE_SHARE = 0.75
 
@@ -303,7 +308,8 @@ class ConflictBasedSearch(Planner):
                                     f"{opts.prioritized_from_arms}" if stats.ct_nodes >= ct_bound
                                else f"{now - started:.3f} s >= prioritized_after = "
                                     f"{opts.prioritized_after:g} of the time limit")
-                    ctx.until = now + FALLBACK_SHARE * (deadline - now)
+                    share = FALLBACK_SHARE if many else FEW_ARMS_FALLBACK_SHARE
+                    ctx.until = now + share * (deadline - now)
                     found = self._fallback(node, ctx, settings, ctx.until, trigger)
                     ctx.until = composite_at
                     if found is not None:
