@@ -79,6 +79,7 @@ import numpy as np
 
 from ..completion import Completion, RootOutcome, completion_extra, composite_rrtconnect, solve_root
 from ..evaluator import Evaluator
+from ..metric import path_length
 from ..problem import Outcome, Planner, Problem
 from ..result import SearchResult, Stats, Status
 from ..roadmap.graph import QueryGraph, Roadmap
@@ -221,7 +222,6 @@ class ConflictBasedSearch(Planner):
         extra = completion_extra([roots[i] for i in sorted(roots)])
         if best is None:
             extra.update(turns)
-        if best is None:
             if "reason" not in extra:
                 extra["reason"] = _ct_reason(status, stats, settings)
             elif status is Status.TIMEOUT:  # in a root search (roots run in arm order)
@@ -442,7 +442,7 @@ class ConflictBasedSearch(Planner):
         if paths is None:
             turns.update(info)
             return None
-        cost = float(sum(np.abs(np.diff(p, axis=0)).sum() for p in paths))
+        cost = float(sum(path_length(p) for p in paths))
         return CTNode((), (), cost, extra={"method": "composite rrtconnect", **info}, paths=paths)
 
     def _external(self, node: CTNode) -> dict[int, ConstraintSet]:
