@@ -13,14 +13,13 @@ Deferred certification (the ``deferred_certification`` setting of the roadmap
 planners, with a certified evaluator): the search runs on the evaluator's
 sampled screening (:meth:`~lazymapf.evaluator.Evaluator.screening`, samples
 ``screen_factor`` resolutions apart), then every motion of the answer and
-every arm pair at every step is certified.
-A motion or pair that fails its certificate is a collision in the
-evaluator's caches from then on, and the search runs again, until an answer
-certifies (or the deadline passes). A sampled collision is a certified
-collision (at any spacing), so the screened search never loses a certified-free motion: each
-round's answer costs at most the certified optimum (eps = 1), and the one
-returned is certified, so it is optimal under certified checks, as the
-eagerly certified search's answer is.
+every arm pair at every step is certified. A motion or pair that fails its
+certificate is a collision in the evaluator's caches from then on, and the
+search runs again, until an answer certifies (or the deadline passes). A
+sampled collision is a certified collision, at any spacing, so the screened
+search never loses a certified-free motion: each round's answer costs at most
+the certified optimum (eps = 1), and the one returned is certified, so it is
+optimal under certified checks, as the eagerly certified search's answer is.
 """
 
 from __future__ import annotations
@@ -167,9 +166,9 @@ class Planner:
         """:meth:`_solve` on screened answers until its answer certifies (module doc)."""
         stats = Stats()
         rounds = 0
+        factor = screen_factor(problem.num_arms, getattr(settings, "screen_factor", None))
         while True:
             rounds += 1
-            factor = screen_factor(problem.num_arms, getattr(settings, "screen_factor", None))
             with evaluator.screening(evaluator.resolution * factor):
                 out = self._solve(problem, evaluator, settings, deadline)
             stats.add(out.stats)
