@@ -88,7 +88,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from .evaluator import Evaluator
+from .evaluator import Evaluator, _key, _motion_key, _pair_key
 from .metric import path_length, same_direction
 from .result import Stats
 
@@ -169,10 +169,6 @@ class ShortcutResult:
 
 class _OutOfTime(Exception):
     pass
-
-
-def _key(q: np.ndarray) -> bytes:
-    return np.ascontiguousarray(q, dtype=np.float64).tobytes()
 
 
 def plan_cost(paths: Sequence[np.ndarray]) -> float:
@@ -354,7 +350,7 @@ class Shortcutter:
         """Arm i's coarse samples along q0 -> q1 are free (``screen_factor`` times the
         resolution apart). A motion found free is not sampled again (candidates after a
         kept cut repeat most of their motions); a collision the evaluator keeps."""
-        key = (i, _key(q0), _key(q1))
+        key = _motion_key(i, q0, q1)
         if key in self.coarse_free:
             return True
         self._check_time()
@@ -366,7 +362,7 @@ class Shortcutter:
     def _coarse_pair_free(self, i: int, j: int, qi0: np.ndarray, qi1: np.ndarray,
                           qj0: np.ndarray, qj1: np.ndarray) -> bool:
         """:meth:`_coarse_motion_free` for arms i and j moving together over one step."""
-        key = (i, j, _key(qi0), _key(qi1), _key(qj0), _key(qj1))
+        key = _pair_key(i, qi0, qi1, j, qj0, qj1)
         if key in self.coarse_free:
             return True
         self._check_time()
