@@ -61,6 +61,9 @@ DEFAULT_MARGIN = 1e-4  # m
 DEFAULT_MIN_STEP = 1e-4  # rad, max-norm
 DEFAULT_INFLATION = 0.05  # m: largest swept-sphere inflation of the sampled certificate
 FINE_INFLATION = 0.015  # m: the second, finer try before Coal distances
+# Configurations the refined sampled certificate may check on one motion before
+# conservative advancement takes over (at ~10 us each, a few ms).
+REFINE_BUDGET = 2048
 # Mesh distances (a few ms each) one check may make where hulls touch; past them the
 # hulls' answer stands (not free: conservative), so a motion that grazes a concave link
 # all along costs a bounded time.
@@ -381,31 +384,35 @@ class SweptSampleCertifier:
     ``2 * max_inflation`` between two of them, and each moving geometry is
     inflated (Coal's swept-sphere radius, which the broadphase bounding boxes
     include) by half of how far it can move between two samples, ``W_g . |dq|
-    / (2 n)``, plus ``margin``. If no inflated pair touches at any sample,
-    every pair is farther apart at both ends of every interval than their
-    points can approach within it, the certificate of conservative advancement
-    with the distances replaced by those lower bounds. A touch says nothing
-    (the motion may still be free): the caller then certifies exactly.
+    / (2 n)``, plus half the margin (geometry fixed to the world: half the
+    margin). If no inflated pair touches at any sample, every pair is farther
+    apart at both ends of every interval than ``margin`` plus half of how much
+    their points can approach within it: the certificate of conservative
+    advancement, with the distances replaced by those lower bounds. A touch
+    says nothing (the motion may still be free): :meth:`refined_free` then
+    halves the intervals next to the touching samples only, and the caller
+    certifies exactly what that leaves.
 
     Two links of one arm share the joints upstream of both, which move them
     together: inflating each by its own sweep counts that motion twice, and a
     pair that always stays close (a UR5's wrist and flange, 2 cm apart in
-    every configuration) would never be certified. With ``split``, pairs whose
-    approach bound (:func:`pair_weights`) is under ``RELATIVE`` of the two
-    geometries' sweeps are checked apart, in a second batch without a
+    every configuration) would never be certified. :meth:`refined_free` checks
+    the pairs whose approach bound (:func:`pair_weights`) is under ``RELATIVE``
+    of the two geometries' sweeps apart, in a second batch without a
     broadphase, each with its own margin (Coal's security margin): half its
-    approach bound per interval. That batch costs more per sample, so it is
-    the second try, not the first.
+    approach bound per interval, plus ``margin``. That batch costs more per
+    sample, so it is not the first try.
     """
 
     RELATIVE = 0.5
 
     def __init__(self, model: pin.Model, geom: pin.GeometryModel, pairs: list[tuple[str, str]],
                  resolution: float, max_inflation: float = DEFAULT_INFLATION,
-                 margin: float = DEFAULT_MARGIN):
+                 margin: float = DEFAULT_MARGIN, min_step: float = DEFAULT_MIN_STEP):
         self.resolution = float(resolution)
         self.max_inflation = float(max_inflation)
         self.margin = float(margin)
+        self.min_step = float(min_step)
         self.num_pairs = len(pairs)
         ids = [(geom.getGeometryId(a), geom.getGeometryId(b)) for a, b in pairs]
         chains = joint_chains(model)
@@ -415,10 +422,11 @@ class SweptSampleCertifier:
         ib = np.array([b for _, b in ids], dtype=np.int64)
         close = Wp.sum(axis=1) < self.RELATIVE * (W[ia] + W[ib]).sum(axis=1)
         self._moving = np.flatnonzero(W.any(axis=1))
+        self._fixed = np.flatnonzero(~W.any(axis=1))
         self._W = W[self._moving]
         self._Wrel = Wp[close]
-        # Every pair inflated per geometry (the cheap first try), and for the split try the
-        # pairs apart from the close ones, which get a batch of their own.
+        # Every pair inflated per geometry (the cheap first try), and for the refined try
+        # the pairs apart from the close ones, which get a batch of their own.
         far_geom, rel_geom = geom.copy(), geom.copy()
         for g in (geom, far_geom, rel_geom):
             g.removeAllCollisionPairs()
@@ -432,15 +440,35 @@ class SweptSampleCertifier:
             self._requests = list(self._rel_pool.getGeometryData(0).collisionRequests)
 
     def _inflatable(self, model: pin.Model, geom: pin.GeometryModel):
-        # The pool holds its own copies of the shapes: those are the ones inflated.
+        # The pool holds its own copies of the shapes: those are the ones inflated. Fixed
+        # geometry takes its half of the margin once; moving geometry's changes per call.
         pool = pin.BroadPhaseManagerPool_DynamicAABBTreeCollisionManager(model, geom, 1)
-        pool_geom = pool.getGeometryModel(0)
-        return pool, [pool_geom.geometryObjects[int(g)].geometry for g in self._moving]
+        objects = pool.getGeometryModel(0).geometryObjects
+        for g in self._fixed:
+            objects[int(g)].geometry.setSweptSphereRadius(0.5 * self.margin)
+            objects[int(g)].geometry.computeLocalAABB()
+        return pool, [objects[int(g)].geometry for g in self._moving]
 
     @property
     def splits(self) -> bool:
-        """Whether some pairs are close enough to be worth the split try."""
+        """Whether some pairs are close enough to be checked apart by :meth:`refined_free`."""
         return bool(self._Wrel.size)
+
+    def _grid(self, q0: np.ndarray, q1: np.ndarray, inflation: float | None = None):
+        """(q0, q1 - q0, per-geometry sweep, segments): the first grid of a motion."""
+        q0, q1 = np.asarray(q0, dtype=float), np.asarray(q1, dtype=float)
+        dq = q1 - q0
+        adq = np.abs(dq)
+        sweep = self._W @ adq
+        n = max(num_segments(float(adq.max(initial=0.0)), self.resolution),
+                int(np.ceil(float(sweep.max(initial=0.0))
+                            / (2.0 * (self.max_inflation if inflation is None else inflation)))))
+        return q0, dq, sweep, n
+
+    def _inflate(self, shapes: list, sweep: np.ndarray, n: int) -> None:
+        for shape, r in zip(shapes, (sweep / (2 * n) + 0.5 * self.margin).tolist()):
+            shape.setSweptSphereRadius(r)
+            shape.computeLocalAABB()
 
     def motion_free(self, q0: np.ndarray, q1: np.ndarray, max_inflation: float | None = None,
                     split: bool = False) -> tuple[bool, int]:
@@ -454,29 +482,91 @@ class SweptSampleCertifier:
         if not self.num_pairs:
             return True, 0
         inflation = self.max_inflation if max_inflation is None else float(max_inflation)
-        q0, q1 = np.asarray(q0, dtype=float), np.asarray(q1, dtype=float)
-        dq = np.abs(q1 - q0)
-        sweep = self._W @ dq
-        n = max(num_segments(float(dq.max(initial=0.0)), self.resolution),
-                int(np.ceil(float(sweep.max(initial=0.0)) / (2.0 * inflation))))
-        samples = np.asfortranarray((q0 + (bisection_order(n) / n)[:, None] * (q1 - q0)).T)
+        q0, dq, sweep, n = self._grid(q0, q1, inflation)
+        samples = np.asfortranarray((q0 + (bisection_order(n) / n)[:, None] * dq).T)
         split = split and self.splits
         inflated = self._far if split else self._all
         if inflated is not None:
             pool, shapes = inflated
-            for shape, r in zip(shapes, (sweep / (2 * n) + self.margin).tolist()):
-                shape.setSweptSphereRadius(r)
-                shape.computeLocalAABB()
+            self._inflate(shapes, sweep, n)
             idx = np.flatnonzero(pin.computeCollisionsInParallel(1, pool, samples, True, True))
             if idx.size:
                 return False, int(idx[0]) + 1
         if split:
-            for request, r in zip(self._requests, (self._Wrel @ dq / (2 * n) + self.margin).tolist()):
+            for request, r in zip(self._requests, (self._Wrel @ np.abs(dq) / (2 * n) + self.margin).tolist()):
                 request.security_margin = r
             idx = np.flatnonzero(pin.computeCollisionsInParallel(1, self._rel_pool, samples, True, True))
             if idx.size:
                 return False, int(idx[0]) + 1
         return True, n + 1
+
+    def _passing(self, q0: np.ndarray, dq: np.ndarray, t: np.ndarray, sweep: np.ndarray,
+                 rel: np.ndarray | None, n: int) -> np.ndarray:
+        """Which of the configurations ``q0 + t dq`` pass with the inflation of intervals
+        1/n of the motion long (every one checked: no early stop)."""
+        samples = np.asfortranarray((q0 + t[:, None] * dq).T)
+        ok = np.ones(len(t), dtype=bool)
+        inflated = self._all if rel is None else self._far
+        if inflated is not None:
+            pool, shapes = inflated
+            self._inflate(shapes, sweep, n)
+            ok = ~np.asarray(pin.computeCollisionsInParallel(1, pool, samples, True, False), dtype=bool)
+        if rel is not None and ok.any():
+            for request, r in zip(self._requests, (rel / (2 * n) + self.margin).tolist()):
+                request.security_margin = r
+            ok[ok] = ~np.asarray(pin.computeCollisionsInParallel(
+                1, self._rel_pool, np.asfortranarray(samples[:, ok]), True, False), dtype=bool)
+        return ok
+
+    def refined_free(self, q0: np.ndarray, q1: np.ndarray,
+                     budget: int = REFINE_BUDGET) -> tuple[bool, int]:
+        """(certified free, configurations checked): :meth:`motion_free`'s certificate
+        on a grid that is halved only where it fails (close pairs split, if any).
+
+        The motion's first grid (as :meth:`motion_free`'s) is checked whole; every
+        interval one of whose ends touches is halved, and the ends of the halves
+        that have not passed yet are checked with the halves' smaller inflation, and
+        so on. An interval is certified when both its ends pass at its own length's
+        inflation (a sample that passes at some inflation passes at any smaller one),
+        the motion when all are. So a motion passing within a few mm of something
+        costs samples only near that place. False (not certified) when a touching
+        sample touches at no inflation at all (the hulls themselves), when an
+        interval would get shorter than ``min_step`` or past ``budget`` checked
+        configurations: conservative advancement decides then.
+        """
+        if not self.num_pairs:
+            return True, 0
+        q0, dq, sweep, n = self._grid(q0, q1)
+        rel = self._Wrel @ np.abs(dq) if self.splits else None
+        step = float(np.abs(dq).max(initial=0.0))
+        t = np.arange(n + 1)
+        ok = self._passing(q0, dq, t / n, sweep, rel, n)
+        checked = n + 1
+        if ok.all():
+            return True, checked
+        # a sample whose hulls touch with no inflation fails at every level: give up now
+        bad = t[~ok]
+        if not self._passing(q0, dq, bad / n, 0.0 * sweep, None if rel is None else 0.0 * rel, 1).all():
+            return False, checked + bad.size
+        checked += bad.size
+        passed = set(t[ok].tolist())
+        # intervals [p, p + 1] of the current grid not certified yet, by left end (a few:
+        # plain Python sets beat numpy's set routines here)
+        left = np.flatnonzero(~(ok[:-1] & ok[1:])).tolist()
+        while left:
+            if step / n < self.min_step:  # as conservative advancement: no shorter split
+                return False, checked
+            n *= 2
+            passed = {2 * p for p in passed}
+            left = [h for p in left for h in (2 * p, 2 * p + 1)]
+            todo = np.array(sorted({e for p in left for e in (p, p + 1)} - passed), dtype=np.int64)
+            checked += todo.size
+            if checked > budget:
+                return False, checked
+            good = self._passing(q0, dq, todo / n, sweep, rel, n)
+            passed.update(todo[good].tolist())
+            left = [p for p in left if p not in passed or p + 1 not in passed]
+        return True, checked
 
 
 def certified_checker(world, arms: tuple[int, ...], environment: bool = True,

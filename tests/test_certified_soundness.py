@@ -3,7 +3,10 @@ check, then conservative advancement) on 2500 random motions among boxes and
 between two arms (Panda, iiwa14, UR5): everything it calls free is free under the independent
 dense re-check at 1/16 of the resolution (URDF meshes, lazymapf.validate),
 and it calls free at least the motions conservative advancement alone does
-(the certified check before the cheaper certificates)."""
+(the certified check before the cheaper certificates). The refined sampled
+certificate is also asked on its own about every motion: what it certifies
+the evaluator calls free (so the dense re-check covers it), and it certifies
+at least what the first, uniform try does."""
 
 from __future__ import annotations
 
@@ -61,7 +64,7 @@ def test_certified_check_is_sound_and_no_stricter(name, kind, record_property):
     else:
         for gap in (0.35, 0.45, 0.55, 0.65, 0.75):
             worlds.append(World([(robot, se3([0, 0, 0])), (robot, se3([gap, 0, 0], [0, 0, np.pi]))]))
-    cert_free = ref_free = contacts = 0
+    cert_free = ref_free = contacts = first_free = refined_free = 0
     # The UR5 (no SRDF, wrist folded into its forearm's hull) exercises the close-pair split
     # and the meshes' own distances; fewer motions keep its share of CI time small.
     per_world = (MOTIONS if name != "ur5" else MOTIONS // 2) // len(worlds)
@@ -69,6 +72,7 @@ def test_certified_check_is_sound_and_no_stricter(name, kind, record_property):
         ev = Evaluator(world, resolution=RESOLUTION, cache=False, certified=True)
         scope = ((0,), True) if kind == "arm" else ((0, 1), False)
         ref = reference(ev, scope)
+        swept = ev._motion_checker(scope).swept
         dense = PairwiseChecker(world)
         for _ in range(per_world):
             if kind == "arm":
@@ -82,6 +86,11 @@ def test_certified_check_is_sound_and_no_stricter(name, kind, record_property):
                 ends = ([a0, b0], [a1, b1])
                 cat0, cat1 = np.r_[a0, b0], np.r_[a1, b1]
             was = ref.motion_free(cat0, cat1)[0]
+            first, refined = swept.motion_free(cat0, cat1)[0], swept.refined_free(cat0, cat1)[0]
+            assert ok or not refined, "the refined certificate certifies a motion the evaluator rejects"
+            assert refined or not first, "the refined certificate rejects a motion the first try certifies"
+            first_free += first
+            refined_free += refined
             cert_free += ok
             ref_free += was
             assert ok or not was, "the evaluator rejects a motion conservative advancement certifies"
@@ -91,6 +100,10 @@ def test_certified_check_is_sound_and_no_stricter(name, kind, record_property):
                 assert not hits, f"certified free, but in contact: {hits[0]}"
     record_property("free_evaluator", cert_free)
     record_property("free_reference", ref_free)
-    print(f"{name} {kind}: {cert_free} free (evaluator), {ref_free} free (reference) of {per_world * len(worlds)}")
+    record_property("free_first_try", first_free)
+    record_property("free_refined", refined_free)
+    print(f"{name} {kind}: {cert_free} free (evaluator), {ref_free} free (reference), "
+          f"{refined_free} (refined sampled certificate), {first_free} (its first try) "
+          f"of {per_world * len(worlds)}")
     assert cert_free >= ref_free
     assert 0 < cert_free < per_world * len(worlds)  # both outcomes exercised
