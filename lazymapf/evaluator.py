@@ -170,11 +170,15 @@ class CertifiedMotions:
        the price of the sampled check.
     2. The sampled check on the URDF geometry: a sample in collision is a
        collision of the motion (most rejected motions end here, cheaply).
-    3. The inflated check again, with the pairs of one arm that share most of
-       their chain (a wrist and its flange) checked apart, each with its own
-       margin, and then finer (more samples, up to 1.5 cm).
+    3. The inflated check again, refined where it fails: the intervals next to
+       touching samples are halved, with half the inflation, until all are
+       certified (:meth:`~lazymapf.certified.SweptSampleCertifier.refined_free`;
+       the pairs of one arm that share most of their chain, a wrist and its
+       flange, checked apart, each with its own margin). A motion passing a few
+       mm from something costs samples only near that place.
     4. Conservative advancement with Coal distances
-       (:class:`~lazymapf.certified.CertifiedChecker`): the final word.
+       (:class:`~lazymapf.certified.CertifiedChecker`): the final word, where
+       step 3 gives up (hulls touching at a sample, or past its budget).
 
     Every "free" comes from a sound certificate, and every "not free" from a
     real collision or from step 4, so this accepts at least what step 4 alone
@@ -189,11 +193,10 @@ class CertifiedMotions:
     certified = True
 
     def __init__(self, swept: SweptSampleCertifier, sampled: SampledChecker,
-                 exact: Callable[[], MotionChecker], fine_inflation: float):
+                 exact: Callable[[], MotionChecker]):
         self.swept = swept
         self.sampled = sampled
         self._make_exact = exact
-        self.fine_inflation = float(fine_inflation)
 
     @cached_property
     def exact(self) -> MotionChecker:
@@ -210,18 +213,7 @@ class CertifiedMotions:
         visited += n
         if not ok:
             return False, visited
-        ok, n = self._past_samples(q0, q1)
-        return ok, visited + n
-
-    def _past_samples(self, q0: np.ndarray, q1: np.ndarray) -> tuple[bool, int]:
-        """Steps 3-4, for a motion the first try left and whose samples are free."""
-        visited = 0
-        if self.swept.splits:  # close pairs of one arm, each with its own margin
-            ok, n = self.swept.motion_free(q0, q1, split=True)
-            visited += n
-            if ok:
-                return True, visited
-        ok, n = self.swept.motion_free(q0, q1, self.fine_inflation, split=True)
+        ok, n = self.swept.refined_free(q0, q1)
         visited += n
         if ok:
             return True, visited
@@ -398,11 +390,11 @@ class Evaluator:
         return SampledChecker(self._collision_checker(scope), self.resolution)
 
     def _certified_checker(self, scope: Scope) -> MotionChecker:
-        from .certified import FINE_INFLATION, certified_checker, swept_certifier
+        from .certified import certified_checker, swept_certifier
 
         sampled = SampledChecker(self._collision_checker(scope), self.resolution)
         return CertifiedMotions(swept_certifier(self.world, *scope, self.resolution), sampled,
-                                partial(certified_checker, self.world, *scope), FINE_INFLATION)
+                                partial(certified_checker, self.world, *scope))
 
     def _timed_motion(self, checker: MotionChecker, q0: np.ndarray, q1: np.ndarray,
                       **kwargs: float | None) -> bool:
