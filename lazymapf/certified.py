@@ -60,7 +60,6 @@ from .interpolation import bisection_order, num_segments
 DEFAULT_MARGIN = 1e-4  # m
 DEFAULT_MIN_STEP = 1e-4  # rad, max-norm
 DEFAULT_INFLATION = 0.05  # m: largest swept-sphere inflation of the sampled certificate
-FINE_INFLATION = 0.015  # m: the second, finer try before Coal distances
 # Configurations the refined sampled certificate may check on one motion before
 # conservative advancement takes over (at ~10 us each, a few ms).
 REFINE_BUDGET = 2048
@@ -454,15 +453,14 @@ class SweptSampleCertifier:
         """Whether some pairs are close enough to be checked apart by :meth:`refined_free`."""
         return bool(self._Wrel.size)
 
-    def _grid(self, q0: np.ndarray, q1: np.ndarray, inflation: float | None = None):
+    def _grid(self, q0: np.ndarray, q1: np.ndarray):
         """(q0, q1 - q0, per-geometry sweep, segments): the first grid of a motion."""
         q0, q1 = np.asarray(q0, dtype=float), np.asarray(q1, dtype=float)
         dq = q1 - q0
         adq = np.abs(dq)
         sweep = self._W @ adq
         n = max(num_segments(float(adq.max(initial=0.0)), self.resolution),
-                int(np.ceil(float(sweep.max(initial=0.0))
-                            / (2.0 * (self.max_inflation if inflation is None else inflation)))))
+                int(np.ceil(float(sweep.max(initial=0.0)) / (2.0 * self.max_inflation))))
         return q0, dq, sweep, n
 
     def _inflate(self, shapes: list, sweep: np.ndarray, n: int) -> None:
@@ -470,34 +468,18 @@ class SweptSampleCertifier:
             shape.setSweptSphereRadius(r)
             shape.computeLocalAABB()
 
-    def motion_free(self, q0: np.ndarray, q1: np.ndarray, max_inflation: float | None = None,
-                    split: bool = False) -> tuple[bool, int]:
-        """(certified free, configurations checked); False only means "not certified".
-
-        ``max_inflation`` overrides the default: larger is fewer samples, but
-        more motions that pass near something left uncertified. ``split``: check
-        the close pairs (see the class doc) apart, each with its own margin: a
-        second batch, which certifies every motion the first try does and more.
-        """
+    def motion_free(self, q0: np.ndarray, q1: np.ndarray) -> tuple[bool, int]:
+        """(certified free, configurations checked) on the motion's first grid, every pair
+        inflated per geometry, stopping at the first touch; False only means "not certified"."""
         if not self.num_pairs:
             return True, 0
-        inflation = self.max_inflation if max_inflation is None else float(max_inflation)
-        q0, dq, sweep, n = self._grid(q0, q1, inflation)
+        q0, dq, sweep, n = self._grid(q0, q1)
         samples = np.asfortranarray((q0 + (bisection_order(n) / n)[:, None] * dq).T)
-        split = split and self.splits
-        inflated = self._far if split else self._all
-        if inflated is not None:
-            pool, shapes = inflated
-            self._inflate(shapes, sweep, n)
-            idx = np.flatnonzero(pin.computeCollisionsInParallel(1, pool, samples, True, True))
-            if idx.size:
-                return False, int(idx[0]) + 1
-        if split:
-            for request, r in zip(self._requests, (self._Wrel @ np.abs(dq) / (2 * n) + self.margin).tolist()):
-                request.security_margin = r
-            idx = np.flatnonzero(pin.computeCollisionsInParallel(1, self._rel_pool, samples, True, True))
-            if idx.size:
-                return False, int(idx[0]) + 1
+        pool, shapes = self._all
+        self._inflate(shapes, sweep, n)
+        idx = np.flatnonzero(pin.computeCollisionsInParallel(1, pool, samples, True, True))
+        if idx.size:
+            return False, int(idx[0]) + 1
         return True, n + 1
 
     def _passing(self, q0: np.ndarray, dq: np.ndarray, t: np.ndarray, sweep: np.ndarray,

@@ -333,8 +333,8 @@ def test_touching_hulls_fall_back_to_the_meshes():
 
 def test_split_certifies_close_pairs_of_one_arm():
     """A UR5's wrist and flange are 2 cm apart in every configuration: inflating each by its
-    own sweep never certifies a long motion, the split try (each close pair with its own
-    margin) does, and it certifies every motion the first try does."""
+    own sweep never certifies a long motion, the refined certificate, with the close pairs
+    split (each with its own margin), does, and it certifies every motion the first try does."""
     from lazymapf.certified import swept_certifier
 
     world = World([(load_robot("ur5"), se3([0, 0, 0]))])
@@ -349,7 +349,7 @@ def test_split_certifies_close_pairs_of_one_arm():
         q1 = q0 + (q1 - q0) * 1.5 / np.abs(q1 - q0).sum()
         if not sampled.motion_valid(0, q0, q1):
             continue
-        a, b = swept.motion_free(q0, q1)[0], swept.motion_free(q0, q1, split=True)[0]
+        a, b = swept.motion_free(q0, q1)[0], swept.refined_free(q0, q1)[0]
         assert b or not a
         whole += a
         split += b
