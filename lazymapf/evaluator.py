@@ -8,7 +8,12 @@ collision) or certified (:mod:`lazymapf.certified`); both answer
 ``motion_free(q0, q1) -> (free, configurations visited)``. Which geometry
 pairs a check looks at is the world's rule (:meth:`World.checked_model`).
 Motion results are cached per arm and configuration pair, arm-arm results
-per motion pair; cache hits are counted apart from real evaluations.
+per motion pair; cache hits are counted apart from real evaluations. Each
+check's verdicts of single configurations (a motion's endpoints, and
+configurations checked alone) are kept too: a roadmap vertex ends many
+motions, and a motion whose endpoint is known to collide is refused without a
+check, one whose endpoints are known free checks only its other samples (the
+same verdict; ``Stats.config_checks`` counts the configurations really checked).
 
 A certified evaluator can also *screen* (:meth:`Evaluator.screening`): inside
 that context, motions and arm pairs not yet certified are answered by the
@@ -61,7 +66,7 @@ class CollisionChecker:
     """
 
     def __init__(self, model: pin.Model, geom: pin.GeometryModel, pairs: list[tuple[str, str]],
-                 threads: int = 1):
+                 threads: int = 1, memo: bool = False):
         self.model = model
         self.geom = geom
         geom.removeAllCollisionPairs()
@@ -78,18 +83,36 @@ class CollisionChecker:
         self.threads = max(1, int(threads))
         self._pool = (pin.BroadPhaseManagerPool_DynamicAABBTreeCollisionManager(model, geom, self.threads)
                       if self.num_pairs else None)
+        # With ``memo``: whether a configuration collides, by its bytes, for the
+        # configurations checked alone or as a motion's endpoint. A roadmap vertex
+        # is the endpoint of every motion to or from it, and the same bytes always
+        # get the same verdict, so a check answered here is the check's answer.
+        self.known: dict[bytes, bool] | None = {} if memo else None
 
     def collides(self, q: np.ndarray) -> bool:
         if self.manager is None:
             return False
         return bool(pin.computeCollisions(self.model, self.data, self.manager, q, True))
 
+    def collides_memo(self, q: np.ndarray) -> tuple[bool, int]:
+        """(collides, configurations really checked: 0 or 1): :meth:`collides`, through
+        the memo when there is one."""
+        known = self.known
+        if known is None:
+            return self.collides(q), 1
+        key = np.ascontiguousarray(q, dtype=np.float64).tobytes()
+        hit = known.get(key)
+        if hit is not None:
+            return hit, 0
+        hit = known[key] = self.collides(q)
+        return hit, 1
+
     def first_collision(self, samples: np.ndarray) -> tuple[bool, int]:
         """Check configurations (rows) in order, stopping at the first collision.
 
         Returns (any collision, configurations checked).
         """
-        if self._pool is None:
+        if self._pool is None or not len(samples):
             return False, len(samples)
         hit = pin.computeCollisionsInParallel(self.threads, self._pool,
                                               np.asfortranarray(samples.T), True, True)
@@ -143,7 +166,36 @@ class SampledChecker:
         ``spacing`` apart (default: the resolution)."""
         samples = motion_samples(np.asarray(q0, dtype=float), np.asarray(q1, dtype=float),
                                  self.resolution if spacing is None else spacing)
-        hit, checked = self.collision.first_collision(samples)
+        collision = self.collision
+        known = collision.known
+        if known is None:
+            hit, checked = collision.first_collision(samples)
+            return not hit, checked
+        # Rows 0 and 1 are the far endpoint and the start (bisection order): the
+        # configurations this motion shares with others, whose verdicts the memo may
+        # hold. The other samples are checked in their order, as without the memo.
+        k_end, k_start = samples[0].tobytes(), samples[1].tobytes()
+        end, start = known.get(k_end), known.get(k_start)
+        if end or start:
+            return False, 0
+        if end is None:
+            unknown = [k_end] if start is not None else [k_end, k_start]
+            if start is not None:
+                samples[1] = samples[0]  # the far endpoint, then the rest: skip the start
+                samples = samples[1:]
+        else:
+            unknown = [] if start is not None else [k_start]
+            samples = samples[1:] if start is None else samples[2:]
+        hit, checked = collision.first_collision(samples)
+        # The unknown endpoints are the first rows checked. In order, every row before
+        # the first collision was checked and is free; a parallel check may skip rows,
+        # so of a colliding motion only its hit is known.
+        in_order = not hit or collision.threads == 1
+        for pos, key in enumerate(unknown):
+            if hit and pos == checked - 1:
+                known[key] = True
+            elif pos < checked and in_order:
+                known[key] = False
         return not hit, checked
 
     def motions_free(self, q0: np.ndarray, q1: np.ndarray) -> tuple[np.ndarray, int]:
@@ -269,6 +321,8 @@ class Evaluator:
     on the URDF collision geometry. With ``pair_filter`` (the default) arm
     pairs that provably stay apart skip the exact check
     (:mod:`lazymapf.pairfilter`); the answers are the same either way.
+    ``cache=False`` keeps no motion, pair or configuration answers (each check
+    is done afresh: for timing a check, or comparing with one).
     """
 
     def __init__(self, world: World, resolution: float = DEFAULT_RESOLUTION, cache: bool = True,
@@ -377,7 +431,8 @@ class Evaluator:
         checker = self._collision.get(scope)
         if checker is None:
             model, geom, pairs = self.world.checked_model(*scope)
-            checker = self._collision[scope] = CollisionChecker(model, geom, pairs, self.threads)
+            checker = self._collision[scope] = CollisionChecker(model, geom, pairs, self.threads,
+                                                                memo=self.cache_enabled)
         return checker
 
     def _motion_checker(self, scope: Scope) -> MotionChecker:
@@ -409,10 +464,10 @@ class Evaluator:
     def config_valid(self, i: int, q: np.ndarray) -> bool:
         """Arm i at q is free of self-collision and of the obstacles."""
         t0 = time.perf_counter()
-        self.counters.config_checks += 1
-        ok = not self._collision_checker(((i,), True)).collides(np.asarray(q, dtype=float))
+        hit, checked = self._collision_checker(((i,), True)).collides_memo(np.asarray(q, dtype=float))
+        self.counters.config_checks += checked
         self.counters.time_s += time.perf_counter() - t0
-        return ok
+        return not hit
 
     def collision_report(self, i: int, q: np.ndarray) -> list[tuple[str, str]]:
         """The colliding geometry pairs of arm i at q (empty when free)."""
@@ -626,6 +681,9 @@ class Evaluator:
         return replace(self.counters)
 
     def clear_cache(self) -> None:
+        for checker in self._collision.values():
+            if checker.known is not None:
+                checker.known.clear()
         self._motion_cache.clear()
         self._pair_cache.clear()
         self._screened.clear()
