@@ -37,6 +37,14 @@ def bisection_order(n: int) -> np.ndarray:
     return out
 
 
+@lru_cache(maxsize=4096)
+def _fractions(n: int) -> np.ndarray:
+    """The motion fractions k / n of :func:`bisection_order`, as a read-only column."""
+    t = (bisection_order(n) / n)[:, None]
+    t.setflags(write=False)
+    return t
+
+
 def motion_samples(q0: np.ndarray, q1: np.ndarray, resolution: float) -> np.ndarray:
     """Configurations along q0 -> q1 (endpoints included) in bisection order.
 
@@ -45,9 +53,9 @@ def motion_samples(q0: np.ndarray, q1: np.ndarray, resolution: float) -> np.ndar
     common grid of an arm-arm check.
     """
     dq = q1 - q0
-    n = num_segments(float(np.abs(dq).max(initial=0.0)), resolution)
-    t = bisection_order(n) / n
-    return q0 + t[:, None] * dq
+    # The max-norm over a Python list: a numpy reduction costs more for a few joints.
+    step = max(map(abs, dq.tolist()), default=0.0)
+    return q0 + _fractions(num_segments(step, resolution)) * dq
 
 
 def many_motion_samples(q0: np.ndarray, q1: np.ndarray, resolution: float) -> tuple[np.ndarray, np.ndarray]:
