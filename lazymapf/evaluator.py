@@ -115,10 +115,9 @@ class CollisionChecker:
         if self._pool is None or not len(samples):
             return False, len(samples)
         hit = pin.computeCollisionsInParallel(self.threads, self._pool,
-                                              np.asfortranarray(samples.T), True, True)
-        idx = np.flatnonzero(hit)
-        if idx.size:
-            return True, int(idx[0]) + 1
+                                              np.asfortranarray(samples.T), True, True).tolist()
+        if True in hit:  # a list: ~10x cheaper than numpy's search for a few samples
+            return True, hit.index(True) + 1
         return False, len(samples)
 
     def collisions(self, samples: np.ndarray) -> np.ndarray:
