@@ -17,32 +17,9 @@ from lazymapf.evaluator import Evaluator
 from lazymapf.interpolation import motion_samples
 from lazymapf.planners import make_planner
 from lazymapf.problem import Problem
-from lazymapf.roadmap import RoadmapParams, get_roadmap
 from lazymapf.settings import SearchSettings
 from lazymapf.world import World, make_obstacle, se3
-from robots import load_robot
-
-
-@pytest.fixture(scope="module")
-def roadmaps(tmp_path_factory):
-    cache = tmp_path_factory.mktemp("roadmaps")
-    out = {}
-    for name in ("panda", "iiwa14"):
-        robot = load_robot(name)
-        out[name] = (robot, get_roadmap(robot, RoadmapParams.for_robot(robot, n=300),
-                                        cache_dir=cache, progress=False))
-    return out
-
-
-def boxes(rng, k):
-    """k random boxes around the base, none closer than 0.3 m to it (in the plane)."""
-    out = []
-    while len(out) < k:
-        p = rng.uniform([-0.7, -0.7, 0.1], [0.7, 0.7, 0.9])
-        if np.hypot(p[0], p[1]) > 0.3:
-            out.append(make_obstacle("box", se3(p, rng.uniform(-np.pi, np.pi, 3)),
-                                     size=rng.uniform([0.05, 0.05, 0.05], [0.3, 0.3, 0.3])))
-    return out
+from test_deferred_certification import boxes, roadmaps, single_arm_cases  # noqa: F401 (a fixture)
 
 
 def memo_off(ev: Evaluator) -> Evaluator:
@@ -111,20 +88,6 @@ def test_roadmap_motions_get_the_memo_free_verdicts(roadmaps, name, threads):
     assert memo.counters.config_checks < 0.9 * plain.counters.config_checks
 
 
-def cases(roadmaps):
-    out = []
-    for name, seed in (("panda", 1), ("panda", 2), ("iiwa14", 3), ("iiwa14", 4)):
-        robot, roadmap = roadmaps[name]
-        rng = np.random.default_rng(seed)
-        world = World([(robot, se3([0, 0, 0]))], boxes(rng, 8))
-        ev = memo_off(Evaluator(world))
-        # Near roadmap vertices, not on them: the query's own attaching edges too.
-        picks = [q for q in roadmap.vertices[rng.permutation(roadmap.num_vertices)] + 1e-3
-                 if ev.config_valid(0, q)]
-        out += [(world, roadmap, picks[0], picks[1]), (world, roadmap, picks[2], picks[3])]
-    return out
-
-
 @pytest.mark.parametrize("certified", [True, False])
 @pytest.mark.parametrize("planner", ["leastar", "astar", "lazysp"])
 def test_searches_evaluate_the_same_edges_with_the_memo(roadmaps, planner, certified):
@@ -132,7 +95,7 @@ def test_searches_evaluate_the_same_edges_with_the_memo(roadmaps, planner, certi
     certified): with and without the memo the same answer, the same evaluated
     edges, the same counts but for the configurations checked (fewer)."""
     saved = 0
-    for world, roadmap, start, goal in cases(roadmaps):
+    for world, roadmap, start, goal in single_arm_cases(roadmaps):
         problem = Problem(world, [start], [goal])
         settings = SearchSettings(certified=certified, fallback="off", time_limit=60.0)
         plans, evs = [], []
