@@ -60,6 +60,8 @@ class Session:
                  cache_dir: str | os.PathLike | None = None, progress: bool = False,
                  roadmaps: Sequence[Roadmap] | None = None, untrusted: bool = False):
         loaded = isinstance(scene, Scene)
+        if not loaded and not isinstance(scene, (str, os.PathLike)):
+            raise TypeError(f"scene: a Scene or the path of a scene file, got {type(scene).__name__}")
         self.scene = scene if loaded else load_scene(scene, check=False, untrusted=untrusted)
         self.cache_dir = cache_dir
         self.progress = progress

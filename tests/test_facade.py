@@ -260,6 +260,12 @@ def test_inapplicable_keyword_is_rejected():
         lazymapf.plan(DEMO, simplify=True)
 
 
+@pytest.mark.parametrize("scene", [3, None, ["scene.toml"]])
+def test_a_scene_that_is_neither_a_scene_nor_a_path_is_named(scene):
+    with pytest.raises(TypeError, match="scene: a Scene or the path of a scene file, got "):
+        lazymapf.plan(scene)
+
+
 def test_scene_settings_of_another_planner(tmp_path, two_pandas):
     # A [planner] key the scene's own planner does not take is an error naming the file ...
     bad = tmp_path / "bad.toml"
