@@ -12,6 +12,7 @@ brackets). Every evaluator builds its checkers and certificates before the
 planner's clock starts (``Evaluator.prepare(..., certificates=True)``).
 
     python benchmarks/certify_modes.py --single 10000 --multi 10000 [--screen-factors 1 4]
+    python benchmarks/certify_modes.py --single --no-eager --all-sets --cells 20
 """
 
 from __future__ import annotations
@@ -58,7 +59,7 @@ def report(label: str, rows: dict[str, list[dict]]) -> None:
               f"{sum(r['solved'] for r in rs)}/{len(rs)} | {sum(r['contacts'] for r in rs)} |",
               flush=True)
     for mode in rows:
-        if not mode.startswith("deferred"):
+        if not mode.startswith("deferred") or "eager" not in rows:
             continue
         costs = [(r["cost"], e["cost"]) for r, e in zip(rows[mode], rows["eager"]) if r["solved"]]
         if any(abs(a - b) > 1e-9 * max(1.0, abs(b)) for a, b in costs):
@@ -71,10 +72,14 @@ def main() -> None:
     ap.add_argument("--multi", type=int, nargs="*", default=[10000], help="roadmap sizes, CBLS")
     ap.add_argument("--planners", nargs="*", default=["leastar", "lazysp", "astar"])
     ap.add_argument("--queries", type=int, default=3)
+    ap.add_argument("--no-eager", action="store_true", help="leave out the eagerly certified runs")
+    ap.add_argument("--cells", type=int, default=5, help="work-cell queries per set (q00 on)")
+    ap.add_argument("--all-sets", action="store_true",
+                    help="CBLS on every set of the multi-arm suite at eps 1 and 2 (not the demo scene)")
     ap.add_argument("--screen-factors", type=float, nargs="*", default=[],
                     help="deferred runs at these screen steps (default: the setting's default only)")
     args = ap.parse_args()
-    modes = ["plain", "eager"] + ([f"deferred/{f:g}" for f in args.screen_factors]
+    modes = ["plain"] + ([] if args.no_eager else ["eager"]) + ([f"deferred/{f:g}" for f in args.screen_factors]
                                   if args.screen_factors else ["deferred"])
     print("| problems | mode | median time | /plain | outside checks | edges (certificates) "
           "| solved | contacts |\n|---|---|---|---|---|---|---|---|")
@@ -87,11 +92,16 @@ def main() -> None:
                 for mode in modes:
                     rows[mode].append(run(s, planner, n, 1.0, mode))
             report(f"{planner}, Panda tabletop, N={n}", rows)
-    multis = [("three_pandas", [HERE.parent / "lazymapf/scenes/three_pandas.toml"], 1.0)]
-    for arms, eps in ((2, 1.0), (3, 1.0), (4, 2.0)):
-        multis.append((f"{arms}-Panda work cells q00-q04",
-                       sorted((HERE / f"scenes/workcell-{arms}xpanda-b4-s30{arms}").glob("scene_q0[0-4].toml")),
-                       eps))
+    multis = [] if args.all_sets else [("three_pandas", [HERE.parent / "lazymapf/scenes/three_pandas.toml"], 1.0)]
+    sets = [(f"{a}-Panda work cells", f"workcell-{a}xpanda-b4-s30{a}", e)
+            for a, e in ((2, 1.0), (3, 1.0), (4, 2.0))]
+    if args.all_sets:  # the multi-arm suite's sets (benchmarks/suites/multiarm.toml), both eps
+        sets = [(label, d, e) for label, d in
+                [(f"{a}-Panda work cells", f"workcell-{a}xpanda-b4-s30{a}") for a in (2, 3, 4, 5)]
+                + [("4-Panda shelf", "shelf-4xpanda-s404")] for e in (1.0, 2.0)]
+    for label, folder, eps in sets:
+        paths = sorted((HERE / "scenes" / folder).glob("scene_q*.toml"))[:args.cells]
+        multis.append((f"{label} q00-q{len(paths) - 1:02d}", paths, eps))
     for n in args.multi:
         for label, paths, eps in multis:
             rows = {m: [] for m in modes}
