@@ -320,6 +320,32 @@ def one_panda_problem(panda):
     return Problem(world, [q], [q + 0.3])
 
 
+class _FailsItsCertificate(Planner):
+    """Answers a motion into the table, then, searching again, gives up with a reason."""
+
+    name = "fails"
+    settings_type = SearchSettings
+
+    def __init__(self):
+        super().__init__()
+        self.rounds = 0
+
+    def _solve(self, problem, evaluator, settings, deadline):
+        self.rounds += 1
+        if self.rounds == 1:
+            down = np.array([0.0, 1.7, 0.0, -0.1, 0.0, 1.6, 0.8])  # the hand in the table
+            return Outcome(Status.SOLVED, [np.stack([problem.starts[0], down])])
+        return Outcome(Status.NO_SOLUTION, extra={"reason": "nothing left to try"})
+
+
+def test_a_failure_after_failed_certificates_says_in_which_round(one_panda_problem):
+    ev = Evaluator(one_panda_problem.world, certified=True)
+    plan = _FailsItsCertificate().plan(one_panda_problem, ev, SearchSettings())
+    assert not plan.solved and plan.extra["certification_rounds"] == 2
+    assert plan.extra["reason"] == ("nothing left to try (certification round 2, after 1 "
+                                    "screened answer failed its certificate)")
+
+
 def test_base_owns_clock_counters_and_plan(one_panda_problem):
     ev = Evaluator(one_panda_problem.world)
     ev.motion_valid(0, one_panda_problem.starts[0], one_panda_problem.goals[0])  # earlier work
