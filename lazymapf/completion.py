@@ -270,8 +270,7 @@ def solve_root(graph: QueryGraph, evaluator: Evaluator, arm: int, search: Callab
     the rrtconnect fallback first looks for a path clear of them.
     """
     root = _Root(graph, evaluator, arm, search, eps, deadline, seed, completion or Completion(),
-                 search_kw)
-    root.resting = list(resting)
+                 search_kw, resting)
     try:
         out = root.solve()
     except OutOfTime:  # the clock, read before a motion check, stopped a search
@@ -286,7 +285,8 @@ class _Root:
     """The state of one :func:`solve_root` call: its steps share the graph, the
     deadline-checked ``valid``, the accumulated stats and the fallback record."""
 
-    def __init__(self, graph, evaluator, arm, search, eps, deadline, seed, completion, search_kw):
+    def __init__(self, graph, evaluator, arm, search, eps, deadline, seed, completion, search_kw,
+                 resting=()):
         self.graph, self.evaluator, self.arm, self.search = graph, evaluator, arm, search
         self.eps, self.deadline, self.seed, self.completion = eps, deadline, seed, completion
         self.search_kw = search_kw
@@ -298,7 +298,7 @@ class _Root:
         self.info: dict = {}  # the fallback's record, once it runs
         self.why: str | None = None  # why the roadmap alone failed, once known
         self.wall_reason: str | None = None  # the proof of no path, once a wall is found
-        self.resting: list[tuple[int, np.ndarray]] = []  # the other arms at rest (solve_root)
+        self.resting: list[tuple[int, np.ndarray]] = list(resting)  # the other arms at rest
         self.splits = 0  # motions halved because their certificate failed
         self.wall_tested = False
 

@@ -175,8 +175,8 @@ class Planner:
             out.stats = stats
             out.extra["certification_rounds"] = rounds
             if out.status is not Status.SOLVED:
-                if rounds > 1 and "reason" in out.extra:
-                    # The reason speaks of this round's search; the rounds before it count too.
+                if out.status is Status.TIMEOUT and rounds > 1 and "reason" in out.extra:
+                    # The reason speaks of this round's search; the rounds before it took time too.
                     k = rounds - 1
                     out.extra["reason"] += (f" (certification round {rounds}, after {k} screened "
                                             + ("answer failed its certificate)" if k == 1 else

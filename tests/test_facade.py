@@ -321,7 +321,7 @@ def one_panda_problem(panda):
 
 
 class _FailsItsCertificate(Planner):
-    """Answers a motion into the table, then, searching again, gives up with a reason."""
+    """Answers a motion into the table, then, searching again, runs out of time."""
 
     name = "fails"
     settings_type = SearchSettings
@@ -335,14 +335,14 @@ class _FailsItsCertificate(Planner):
         if self.rounds == 1:
             down = np.array([0.0, 1.7, 0.0, -0.1, 0.0, 1.6, 0.8])  # the hand in the table
             return Outcome(Status.SOLVED, [np.stack([problem.starts[0], down])])
-        return Outcome(Status.NO_SOLUTION, extra={"reason": "nothing left to try"})
+        return Outcome(Status.TIMEOUT, extra={"reason": "the time limit ran out"})
 
 
-def test_a_failure_after_failed_certificates_says_in_which_round(one_panda_problem):
+def test_a_timeout_after_failed_certificates_says_in_which_round(one_panda_problem):
     ev = Evaluator(one_panda_problem.world, certified=True)
     plan = _FailsItsCertificate().plan(one_panda_problem, ev, SearchSettings())
     assert not plan.solved and plan.extra["certification_rounds"] == 2
-    assert plan.extra["reason"] == ("nothing left to try (certification round 2, after 1 "
+    assert plan.extra["reason"] == ("the time limit ran out (certification round 2, after 1 "
                                     "screened answer failed its certificate)")
 
 
