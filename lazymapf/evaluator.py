@@ -256,20 +256,32 @@ class CertifiedMotions:
     def config_free(self, q: np.ndarray) -> bool:
         return self.exact.config_free(q)
 
-    def motion_free(self, q0: np.ndarray, q1: np.ndarray) -> tuple[bool, int]:
+    def motion_free(self, q0: np.ndarray, q1: np.ndarray, screened: bool = False) -> tuple[bool, int]:
+        """(free, configurations visited). ``screened``: the motion's samples were found
+        free already (a deferred search's answer), so it is most likely free and step 3
+        goes before step 2 (the same answer either way: step 3 certifies no motion
+        with a sample in collision); otherwise step 2 rejects colliding motions first."""
         ok, visited = self.swept.motion_free(q0, q1)
         if ok:
             return True, visited
-        ok, n = self.sampled.motion_free(q0, q1)
-        visited += n
-        if not ok:
-            return False, visited
-        ok, n = self.swept.refined_free(q0, q1)
-        visited += n
-        if ok:
-            return True, visited
+        steps = (self._refined, self._sampled) if screened else (self._sampled, self._refined)
+        for step in steps:
+            verdict, n = step(q0, q1)
+            visited += n
+            if verdict is not None:
+                return verdict, visited
         ok, n = self.exact.motion_free(q0, q1)
         return ok, visited + n
+
+    def _sampled(self, q0: np.ndarray, q1: np.ndarray) -> tuple[bool | None, int]:
+        """Step 2: False when a sample collides, None (undecided) otherwise."""
+        ok, n = self.sampled.motion_free(q0, q1)
+        return (None if ok else False), n
+
+    def _refined(self, q0: np.ndarray, q1: np.ndarray) -> tuple[bool | None, int]:
+        """Step 3: True when certified, None (undecided) otherwise."""
+        ok, n = self.swept.refined_free(q0, q1)
+        return (True if ok else None), n
 
 
 class MotionChecker(Protocol):
@@ -451,7 +463,7 @@ class Evaluator:
                                 partial(certified_checker, self.world, *scope))
 
     def _timed_motion(self, checker: MotionChecker, q0: np.ndarray, q1: np.ndarray,
-                      **kwargs: float | None) -> bool:
+                      **kwargs: float | bool | None) -> bool:
         """One real motion check, its time and visited configurations counted."""
         t0 = time.perf_counter()
         ok, checked = checker.motion_free(q0, q1, **kwargs)
@@ -499,7 +511,9 @@ class Evaluator:
         self.counters.edge_evaluations += 1
         if screened:
             self.counters.certifications += 1
-        ok = self._timed_motion(self._arm[i], q0, q1)
+        # a screened motion's certificate knows its samples are free (CertifiedMotions)
+        ok = (self._timed_motion(self._arm[i], q0, q1, screened=True) if screened
+              else self._timed_motion(self._arm[i], q0, q1))
         if screened:
             self._screened[key] = ok  # a failed certificate is seen by later screening
         if self.cache_enabled or screened is not None:
@@ -614,7 +628,8 @@ class Evaluator:
             return ok
         if screened:
             self.counters.pair_certifications += 1
-        ok = self._timed_motion(checker, q0, q1)
+        ok = (self._timed_motion(checker, q0, q1, screened=True) if screened
+              else self._timed_motion(checker, q0, q1))
         if screened:
             self._screened_pairs[key] = ok
         if self.cache_enabled or screened is not None:

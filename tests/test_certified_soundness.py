@@ -6,7 +6,9 @@ and it calls free at least the motions conservative advancement alone does
 (the certified check before the cheaper certificates). The refined sampled
 certificate is also asked on its own about every motion: what it certifies
 the evaluator calls free (so the dense re-check covers it), and it certifies
-at least what the first, uniform try does."""
+at least what the first, uniform try does; the check of a screened motion
+(the same steps, the refined certificate before the sampled check) gives the
+same verdict."""
 
 from __future__ import annotations
 
@@ -72,7 +74,8 @@ def test_certified_check_is_sound_and_no_stricter(name, kind, record_property):
         ev = Evaluator(world, resolution=RESOLUTION, cache=False, certified=True)
         scope = ((0,), True) if kind == "arm" else ((0, 1), False)
         ref = reference(ev, scope)
-        swept = ev._motion_checker(scope).swept
+        checker = ev._motion_checker(scope)
+        swept = checker.swept
         dense = PairwiseChecker(world)
         for _ in range(per_world):
             if kind == "arm":
@@ -88,6 +91,8 @@ def test_certified_check_is_sound_and_no_stricter(name, kind, record_property):
             was = ref.motion_free(cat0, cat1)[0]
             first, refined = swept.motion_free(cat0, cat1)[0], swept.refined_free(cat0, cat1)[0]
             assert ok or not refined, "the refined certificate certifies a motion the evaluator rejects"
+            # a screened motion's certificate takes its steps in another order: same verdict
+            assert checker.motion_free(cat0, cat1, screened=True)[0] == ok
             assert refined or not first, "the refined certificate rejects a motion the first try certifies"
             first_free += first
             refined_free += refined
