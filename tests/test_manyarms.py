@@ -220,6 +220,37 @@ def test_constraint_for_an_arm_at_rest_is_open_ended(panda, roadmap):
     assert (graphs[0].start, graphs[0].goal, 0, FOREVER) in out
 
 
+def test_constraints_look_ahead_while_the_other_arm_is_in_the_way(panda, roadmap):
+    # Arm 1 stays three steps across arm 0's direct sweep, then folds away: the
+    # collision at step 0 forbids the sweep at steps 1 and 2 too, each checked to
+    # collide, and not at step 3 if the fold clears it.
+    world = World([(panda, se3([-0.4, 0, 0])), (panda, se3([0.4, 0, 0], [0, 0, np.pi]))],
+                  [make_obstacle("box", se3([0.0, 2.0, 0.0]), size=[0.1, 0.1, 0.1])])
+    away = np.array([0.0, -1.7, 0.0, -3.0, 0.0, 1.6, 0.8])
+    problem = Problem(world, [pose(1.2), pose(0.0)], [pose(-1.2), away])
+    ev = Evaluator(world)
+    graphs = [QueryGraph(roadmap, [s, g]) for s, g in zip(problem.starts, problem.goals)]
+    from lazymapf.result import SearchResult, Status
+    direct = SearchResult(Status.SOLVED, [graphs[0].start, graphs[0].goal],
+                          np.stack([problem.starts[0], problem.goals[0]]), 1.0)
+    s1, g1 = graphs[1].start, graphs[1].goal
+    stays = SearchResult(Status.SOLVED, [s1, s1, s1, s1, g1],
+                         np.stack([pose(0.0)] * 4 + [away]), 1.0)
+    out = arm_constraints(PairMemo(ev), 0, direct, [(1, stays)])
+    u, v = graphs[0].start, graphs[0].goal
+    assert {(u, v, 0), (u, v, 1), (u, v, 2)} <= out
+    # Every constraint forbids a motion (or, once arm 0 is at its goal, a wait there)
+    # that collides with arm 1 at that step: checked afresh.
+    fresh = Evaluator(world)
+    config = {u: problem.starts[0], v: problem.goals[0]}
+    for a, b, *steps in out:
+        t = steps[0]
+        q1 = (stays.configs[t], stays.configs[t + 1]) if t < 4 else (away, away)
+        assert not fresh.arms_apart(0, config[a], config[b], 1, *q1), (a, b, *steps)
+    folds_clear = fresh.arms_apart(0, config[u], config[v], 1, pose(0.0), away)
+    assert ((u, v, 3) in out) is not folds_clear
+
+
 def test_time_bound_interrupts_the_tree_for_the_fallback(swap, roadmap):
     # prioritized_after ~ 0: the fallback's turn comes at once, even inside a node.
     result, ev = plan("cbls", swap, roadmap, prioritized_after=1e-9)

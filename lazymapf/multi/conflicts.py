@@ -179,10 +179,17 @@ class ConflictTable:
 
 def _pair_step_apart(memo: PairMemo, ri, rk, i: int, k: int, t: int) -> bool:
     """Are arms i < k apart during step t of their padded paths?"""
-    vi, vk = ri.vertices, rk.vertices
-    li, lk = len(vi) - 1, len(vk) - 1
+    li, lk = len(ri.vertices) - 1, len(rk.vertices) - 1
     ti0, ti1 = (t, t + 1) if t < li else (li, li)
     tk0, tk1 = (t, t + 1) if t < lk else (lk, lk)
+    return steps_apart(memo, i, ri, ti0, ti1, k, rk, tk0, tk1)
+
+
+def steps_apart(memo: PairMemo, i: int, ri, ti0: int, ti1: int, k: int, rk, tk0: int,
+                tk1: int) -> bool:
+    """Are arms i < k apart while i moves from entry ti0 to ti1 of its search result
+    ``ri`` and k from tk0 to tk1 of ``rk`` (one time step)? Memoised on vertex ids."""
+    vi, vk = ri.vertices, rk.vertices
     key = (i, vi[ti0], vi[ti1], k, vk[tk0], vk[tk1])
     ok = memo.known.get(key)
     if ok is None:

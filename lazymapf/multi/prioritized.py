@@ -8,7 +8,9 @@ repeated with the motions its path collides on added as constraints until
 its path is clear of every earlier arm:
 
 - a collision at step t with an arm h that is still moving forbids that
-  motion at step t: ``(u, v, t)``;
+  motion at step t: ``(u, v, t)``, and at each of the next
+  :data:`LOOK_AHEAD` steps at which it collides with h too (checked: a search
+  told only t waits a step and meets h again, one more search per step);
 - a collision with an arm h that already sits at its goal (from step T_h on)
   forbids the motion for good from T_h: ``(u, v, T_h, FOREVER)``, since h
   sits there for ever;
@@ -34,7 +36,11 @@ from dataclasses import dataclass, field
 
 from ..result import SearchResult
 from ..search.spacetime import FOREVER, ConstraintSet
-from .conflicts import PairMemo, pair_conflict_steps
+from .conflicts import PairMemo, pair_conflict_steps, steps_apart
+
+# Steps after a collision at which the same motion is checked against the same arm again
+# (and forbidden where it collides too).
+LOOK_AHEAD = 4
 
 Solve = Callable[[int, ConstraintSet], SearchResult]
 External = Callable[[int, SearchResult], set]
@@ -65,7 +71,18 @@ def arm_constraints(memo: PairMemo, arm: int, res: SearchResult,
         lh = len(rh.vertices) - 1
         for t in pair_conflict_steps(memo, ri, rk, i, k):
             u, v = (vj[t], vj[t + 1]) if t < lj else (vj[lj], vj[lj])
-            out.add((u, v, lh, FOREVER) if t >= lh else (u, v, t))
+            if t >= lh:
+                out.add((u, v, lh, FOREVER))
+                continue
+            out.add((u, v, t))
+            # Forbidden at t only, the motion is tried again a step later, and, while
+            # h is still in the way, collides again: one more search per step.
+            t0, t1 = min(t, lj), min(t + 1, lj)
+            for s in range(t + 1, min(t + 1 + LOOK_AHEAD, lh)):
+                apart = (steps_apart(memo, arm, res, t0, t1, h, rh, s, s + 1) if arm < h
+                         else steps_apart(memo, h, rh, s, s + 1, arm, res, t0, t1))
+                if not apart:
+                    out.add((u, v, s))
     return out
 
 
