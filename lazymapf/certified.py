@@ -55,7 +55,7 @@ import coal
 import numpy as np
 import pinocchio as pin
 
-from .interpolation import bisection_order, num_segments
+from .interpolation import bisection_order
 
 DEFAULT_MARGIN = 1e-4  # m
 DEFAULT_MIN_STEP = 1e-4  # rad, max-norm
@@ -406,9 +406,8 @@ class SweptSampleCertifier:
     RELATIVE = 0.5
 
     def __init__(self, model: pin.Model, geom: pin.GeometryModel, pairs: list[tuple[str, str]],
-                 resolution: float, max_inflation: float = DEFAULT_INFLATION,
-                 margin: float = DEFAULT_MARGIN, min_step: float = DEFAULT_MIN_STEP):
-        self.resolution = float(resolution)
+                 max_inflation: float = DEFAULT_INFLATION, margin: float = DEFAULT_MARGIN,
+                 min_step: float = DEFAULT_MIN_STEP):
         self.max_inflation = float(max_inflation)
         self.margin = float(margin)
         self.min_step = float(min_step)
@@ -457,10 +456,10 @@ class SweptSampleCertifier:
         """(q0, q1 - q0, per-geometry sweep, segments): the first grid of a motion."""
         q0, q1 = np.asarray(q0, dtype=float), np.asarray(q1, dtype=float)
         dq = q1 - q0
-        adq = np.abs(dq)
-        sweep = self._W @ adq
-        n = max(num_segments(float(adq.max(initial=0.0)), self.resolution),
-                int(np.ceil(float(sweep.max(initial=0.0)) / (2.0 * self.max_inflation))))
+        sweep = self._W @ np.abs(dq)
+        # The sweep alone sets the grid: a certificate needs no samples at the resolution
+        # (its inflation covers what lies between), and the refinement adds them where needed.
+        n = max(1, int(np.ceil(float(sweep.max(initial=0.0)) / (2.0 * self.max_inflation))))
         return q0, dq, sweep, n
 
     def _inflate(self, shapes: list, sweep: np.ndarray, n: int) -> None:
@@ -560,9 +559,9 @@ def certified_checker(world, arms: tuple[int, ...], environment: bool = True,
     return CertifiedChecker(model, geom, pairs, margin, min_step, exact_geom=exact)
 
 
-def swept_certifier(world, arms: tuple[int, ...], environment: bool, resolution: float,
+def swept_certifier(world, arms: tuple[int, ...], environment: bool,
                     max_inflation: float = DEFAULT_INFLATION) -> SweptSampleCertifier:
     """The sampled certificate of ``arms`` on conservative geometry (pairs as
     :meth:`World.checked_model` rules)."""
     model, geom, pairs = world.checked_model(arms, environment, geometry=conservative_object)
-    return SweptSampleCertifier(model, geom, pairs, resolution, max_inflation)
+    return SweptSampleCertifier(model, geom, pairs, max_inflation)

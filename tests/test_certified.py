@@ -338,7 +338,7 @@ def test_split_certifies_close_pairs_of_one_arm():
     from lazymapf.certified import swept_certifier
 
     world = World([(load_robot("ur5"), se3([0, 0, 0]))])
-    swept = swept_certifier(world, (0,), True, 0.05)
+    swept = swept_certifier(world, (0,), True)
     assert swept.splits
     sampled = Evaluator(world, certified=False, cache=False)
     robot = world.arms[0].robot
