@@ -459,7 +459,7 @@ class Evaluator:
         from .certified import certified_checker, swept_certifier
 
         sampled = SampledChecker(self._collision_checker(scope), self.resolution)
-        return CertifiedMotions(swept_certifier(self.world, *scope, self.resolution), sampled,
+        return CertifiedMotions(swept_certifier(self.world, *scope), sampled,
                                 partial(certified_checker, self.world, *scope))
 
     def _timed_motion(self, checker: MotionChecker, q0: np.ndarray, q1: np.ndarray,
