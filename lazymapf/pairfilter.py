@@ -181,10 +181,22 @@ class _JointChain:
                 self.sin.append(None)
                 self.cos.append(None)
                 self.slide.append(P.rotation @ own.translation)
+        # A chain of revolute joints, each the child of the one before (every robot shipped):
+        # every joint's own rotation in three array operations, then one product per joint.
+        self.serial = model.njoints > 1 and all(
+            self.sin[j] is not None and self.parents[j] == j - 1 for j in range(1, model.njoints))
+        if self.serial:
+            self._cols = self.idx[1:]
+            self._rot = np.stack(self.rot[1:])
+            self._sin = np.stack(self.sin[1:])
+            self._cos = np.stack(self.cos[1:])
+            self._trans = np.stack(self.trans[1:])
 
     def transforms(self, Q: np.ndarray, joints: list[int]) -> tuple[np.ndarray, np.ndarray]:
         """World rotations (n, J, 3, 3) and translations (n, J, 3) of ``joints`` at configurations Q."""
         n = len(Q)
+        if self.serial:
+            return self._serial(Q, joints)
         R = [np.broadcast_to(np.eye(3), (n, 3, 3))]
         p = [np.zeros((n, 3))]
         for j in range(1, len(self.parents)):
@@ -199,6 +211,20 @@ class _JointChain:
                 R.append(Rp @ self.rot[j])
                 p.append(pp + np.einsum("nij,nj->ni", Rp, self.trans[j] + x[:, None] * self.slide[j]))
         return np.stack([R[j] for j in joints], axis=1), np.stack([p[j] for j in joints], axis=1)
+
+    def _serial(self, Q: np.ndarray, joints: list[int]) -> tuple[np.ndarray, np.ndarray]:
+        x = Q[:, self._cols]
+        local = (self._rot + np.sin(x)[..., None, None] * self._sin
+                 + (1.0 - np.cos(x))[..., None, None] * self._cos)  # (n, J, 3, 3)
+        n = len(Q)
+        R = np.empty((n, len(self.parents), 3, 3))
+        p = np.empty((n, len(self.parents), 3))
+        R[:, 0], p[:, 0] = np.eye(3), 0.0
+        for j in range(1, len(self.parents)):
+            Rp = R[:, j - 1]
+            p[:, j] = p[:, j - 1] + Rp @ self._trans[j - 1]
+            R[:, j] = Rp @ local[:, j - 1]
+        return R[:, joints], p[:, joints]
 
 
 def _gaps(ci: np.ndarray, ck: np.ndarray, rsum: np.ndarray) -> np.ndarray:

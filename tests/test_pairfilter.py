@@ -113,6 +113,12 @@ def test_reach_spheres_hold_every_mesh_vertex(name):
     assert worst <= 1e-9, f"a point {worst:.4f} m outside every reach sphere"
     assert worst > -0.4  # the bound is not slack beyond reason
     np.testing.assert_allclose(spheres.place_batched(Q), [spheres.centers(q) for q in Q], atol=1e-9)
+    # Every shipped robot is a serial chain of revolute joints (the fast path); the
+    # general tree walk must agree with it.
+    assert spheres._chain.serial
+    serial = spheres.place_batched(Q)
+    spheres._chain.serial = False
+    np.testing.assert_allclose(spheres.place_batched(Q), serial, atol=1e-12)
 
 
 def test_far_pairs_are_mostly_filtered(panda, record_property):
