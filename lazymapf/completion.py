@@ -619,10 +619,12 @@ def composite_rrtconnect(evaluator: Evaluator, starts: list[np.ndarray], goals: 
     """All arms at once: RRT-Connect in the composite joint space, as the baseline plans,
     returning one (K, dof_i) path per arm (every arm moving on every step) or None.
 
-    States are checked by ``composite_config_valid``; a motion by the checks a
-    CBS answer is judged by: each moving arm's ``motion_valid`` and
+    States and motions are checked by the checks a CBS answer is judged by: each
+    arm's ``config_valid`` / ``motion_valid`` and ``pair_config_valid`` /
     ``arms_apart`` for every pair of arms that can touch, on their caches,
-    certified even while the evaluator screens (:meth:`Evaluator.certifying`).
+    certified even while the evaluator screens (:meth:`Evaluator.certifying`);
+    not by the composite checker, whose every geometry pair of every two arms
+    takes 0.5-0.7 s to build for ten arms, more than a late turn has.
     So the answer is certified like any other, and the deferred certification
     of the whole answer finds it in the caches. ``info`` gets RRT-Connect's
     ``motion_checks`` and ``tree_vertices``.
@@ -637,15 +639,28 @@ def composite_rrtconnect(evaluator: Evaluator, starts: list[np.ndarray], goals: 
     start = np.concatenate([np.asarray(q, dtype=float) for q in starts])
     goal = np.concatenate([np.asarray(q, dtype=float) for q in goals])
 
+    clock = time.perf_counter
+
+    def state_free(q: np.ndarray) -> bool:
+        a = np.split(q, cuts)
+        return (all(evaluator.config_valid(i, a[i]) for i in range(n))
+                and all(evaluator.pair_config_valid(i, a[i], k, a[k]) for i, k in pairs))
+
     def step_free(q0: np.ndarray, q1: np.ndarray) -> bool:
+        # One composite motion is up to n certified motions and n (n - 1) / 2 certified
+        # pairs (seconds for ten arms near each other): past ``until`` it is refused
+        # between two of them (unchecked, so nothing is cached), and the search stops.
         a, b = np.split(q0, cuts), np.split(q1, cuts)
         for i in range(n):
+            if clock() > until:
+                return False
             if not np.array_equal(a[i], b[i]) and not evaluator.motion_valid(i, a[i], b[i]):
                 return False
-        return all(evaluator.arms_apart(i, a[i], b[i], k, a[k], b[k]) for i, k in pairs)
+        return all(clock() <= until and evaluator.arms_apart(i, a[i], b[i], k, a[k], b[k])
+                   for i, k in pairs)
 
     with evaluator.certifying():
-        out = rrt_connect(lower, upper, start, goal, evaluator.composite_config_valid, step_free,
+        out = rrt_connect(lower, upper, start, goal, state_free, step_free,
                           seed=seed, deadline=until)
     info.update({k: out.info[k] for k in ("motion_checks", "tree_vertices") if k in out.info})
     if not out.solved:

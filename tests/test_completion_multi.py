@@ -64,6 +64,9 @@ def test_composite_rrtconnect_hands_over_a_certified_answer(tight_swap):
         paths = composite_rrtconnect(ev, p.starts, p.goals, seed=0, until=float("inf"), info=info)
     assert paths is not None and info["motion_checks"] >= 1
     assert len({len(q) for q in paths}) == 1
+    # The arms' and the pairs' checkers only: no composite checker (seconds to build
+    # for ten arms) was made.
+    assert ev._composite_scope not in ev._collision
     for i, q in enumerate(paths):
         assert np.array_equal(q[0], p.starts[i]) and np.array_equal(q[-1], p.goals[i])
     # Certified already: certifying the answer as the deferred path does finds every
@@ -74,6 +77,30 @@ def test_composite_rrtconnect_hands_over_a_certified_answer(tight_swap):
     assert after.edge_evaluations == before.edge_evaluations
     assert after.pair_checks == before.pair_checks
     assert first_conflict(Evaluator(p.world, certified=True), paths) is None
+
+
+def test_composite_motion_checks_stop_at_the_deadline(tight_swap, monkeypatch):
+    # Each certified arm motion takes a (fake) second: once the turn's end has passed,
+    # a composite motion is refused between two checks, not checked to its end.
+    import time
+
+    p = tight_swap
+    ev = Evaluator(p.world, certified=True)
+    now = [0.0]
+    monkeypatch.setattr(time, "perf_counter", lambda: now[0])
+    checked = []
+    motion_valid = ev.motion_valid
+
+    def slow(i, q0, q1):
+        checked.append(i)
+        now[0] += 1.0
+        return motion_valid(i, q0, q1)
+
+    monkeypatch.setattr(ev, "motion_valid", slow)
+    pairs = ev.counters.pair_checks
+    info: dict = {}
+    assert composite_rrtconnect(ev, p.starts, p.goals, seed=0, until=0.5, info=info) is None
+    assert checked == [0] and ev.counters.pair_checks == pairs
 
 
 def plan(problem, roadmap, time_limit=60.0, **options):
