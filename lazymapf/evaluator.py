@@ -301,7 +301,12 @@ Scope = tuple[tuple[int, ...], bool]
 """(arms, environment) of a check, as :meth:`World.checked_model` takes them."""
 
 
+_F64 = np.dtype(np.float64)
+
+
 def _key(q: np.ndarray) -> bytes:
+    if type(q) is np.ndarray and q.dtype is _F64:
+        return q.tobytes()  # C order, contiguous or not: the same bytes, without a copy first
     return np.ascontiguousarray(q, dtype=np.float64).tobytes()
 
 
@@ -362,6 +367,7 @@ class Evaluator:
         self.pair_filter_enabled = bool(pair_filter)
         self._filter: PairFilter | None = None
         self._arm = [self._motion_checker(((i,), True)) for i in range(world.num_arms)]
+        self._arm_sampled = [getattr(c, "sampled", c) for c in self._arm]  # the screening tier
         all_arms = tuple(range(world.num_arms))
         self._composite_scope: Scope = (all_arms, True)
 
@@ -502,7 +508,7 @@ class Evaluator:
                 self.counters.cache_hits += 1
                 return screened
             self.counters.edge_evaluations += 1
-            ok = self._samples_free(((i,), True), q0, q1, self._screen_spacing)
+            ok = self._timed_motion(self._arm_sampled[i], q0, q1, spacing=self._screen_spacing)
             if ok:
                 self._screened[key] = True
             else:
