@@ -100,7 +100,7 @@ class CollisionChecker:
         known = self.known
         if known is None:
             return self.collides(q), 1
-        key = np.ascontiguousarray(q, dtype=np.float64).tobytes()
+        key = _key(q)
         hit = known.get(key)
         if hit is not None:
             return hit, 0
@@ -257,10 +257,11 @@ class CertifiedMotions:
         return self.exact.config_free(q)
 
     def motion_free(self, q0: np.ndarray, q1: np.ndarray, screened: bool = False) -> tuple[bool, int]:
-        """(free, configurations visited). ``screened``: the motion's samples were found
-        free already (a deferred search's answer), so it is most likely free and step 3
-        goes before step 2 (the same answer either way: step 3 certifies no motion
-        with a sample in collision); otherwise step 2 rejects colliding motions first."""
+        """(free, configurations visited). ``screened``: the motion passed a deferred
+        search's screen (its samples at the screen's spacing are free), so it is most
+        likely free and step 3 goes before step 2 (the same answer either way: step 3
+        certifies no motion with a sample in collision); otherwise step 2 rejects
+        colliding motions first."""
         ok, visited = self.swept.motion_free(q0, q1)
         if ok:
             return True, visited
@@ -517,7 +518,7 @@ class Evaluator:
         self.counters.edge_evaluations += 1
         if screened:
             self.counters.certifications += 1
-        # a screened motion's certificate knows its samples are free (CertifiedMotions)
+        # a motion that passed the screen is most likely free: certificate first (CertifiedMotions)
         ok = (self._timed_motion(self._arm[i], q0, q1, screened=True) if screened
               else self._timed_motion(self._arm[i], q0, q1))
         if screened:
