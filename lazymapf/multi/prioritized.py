@@ -77,11 +77,10 @@ def arm_constraints(memo: PairMemo, arm: int, res: SearchResult,
             out.add((u, v, t))
             # Forbidden at t only, the motion is tried again a step later, and, while
             # h is still in the way, collides again: one more search per step.
-            t0, t1 = min(t, lj), min(t + 1, lj)
+            own = (min(t, lj), min(t + 1, lj))
             for s in range(t + 1, min(t + 1 + LOOK_AHEAD, lh)):
-                apart = (steps_apart(memo, arm, res, t0, t1, h, rh, s, s + 1) if arm < h
-                         else steps_apart(memo, h, rh, s, s + 1, arm, res, t0, t1))
-                if not apart:
+                ti, tk = (own, (s, s + 1)) if arm < h else ((s, s + 1), own)
+                if not steps_apart(memo, i, ri, *ti, k, rk, *tk):
                     out.add((u, v, s))
     return out
 
