@@ -32,6 +32,7 @@ filter says nothing and the exact check decides.
 
 from __future__ import annotations
 
+from functools import lru_cache
 from itertools import combinations
 
 import numpy as np
@@ -104,6 +105,34 @@ class ArmSpheres:
                 self._cache.clear()
             self._cache[key] = c
         return c
+
+    def split_centers(self, q0: np.ndarray, q1: np.ndarray, n: int) -> np.ndarray:
+        """Sphere centres (n - 1, G, 3) at the inner ends of n equal parts of q0 -> q1."""
+        if _key(q0) == _key(q1):  # a wait: every inner end is q0
+            return np.broadcast_to(self.centers(q0), (n - 1, *self.radius.shape, 3))
+        q0, q1 = np.asarray(q0, dtype=float), np.asarray(q1, dtype=float)
+        return self.centers_many(q0 + _parts(n) * (q1 - q0))
+
+    def centers_many(self, Q: np.ndarray) -> np.ndarray:
+        """Sphere centres (n, G, 3) at the configurations Q (n, nq), through the cache of
+        :meth:`centers`: an arm's motion is split again for every other arm it is tested
+        against (each arm of a CBS node's paths, the fallback's motions against every
+        resting arm), into parts that share ends (1/2 is 2/4)."""
+        cache = self._cache
+        keys = [_key(q) for q in Q]
+        found = [cache.get(k) for k in keys]
+        missing: dict[bytes, int] = {}
+        for j, c in enumerate(found):
+            if c is None and keys[j] not in missing:
+                missing[keys[j]] = j
+        if missing:
+            if len(cache) + len(missing) > _CACHE_SIZE:
+                cache.clear()
+            rows = list(missing.values())
+            for j, c in zip(rows, self.place_many(Q[rows])):
+                cache[keys[j]] = c
+            found = [cache[k] for k in keys]
+        return np.array(found)
 
     def _place(self, q: np.ndarray) -> np.ndarray:
         pin.forwardKinematics(self.model, self.data, np.asarray(q, dtype=float))
@@ -227,6 +256,14 @@ class _JointChain:
         return R[:, joints], p[:, joints]
 
 
+@lru_cache(maxsize=64)
+def _parts(n: int) -> np.ndarray:
+    """The fractions 1/n .. (n - 1)/n, as a read-only column."""
+    t = (np.arange(1, n) / n)[:, None]
+    t.setflags(write=False)
+    return t
+
+
 def _gaps(ci: np.ndarray, ck: np.ndarray, rsum: np.ndarray) -> np.ndarray:
     """Gaps between the spheres of two arms (..., Gi, Gk): centre distance minus radii."""
     diff = ci[..., :, None, :] - ck[..., None, :, :]
@@ -268,8 +305,9 @@ class PairFilter:
             i, qi0, qi1, k, qk0, qk1 = k, qk0, qk1, i, qi0, qi1
         a, b = self.arms[i], self.arms[k]
         rsum = self._rsum[i, k]
-        d0 = _gaps(a.centers(qi0), b.centers(qk0), rsum)
-        d1 = _gaps(a.centers(qi1), b.centers(qk1), rsum)
+        # both ends in one pass (an arm that waits has the same centres at both)
+        d0, d1 = _gaps(np.stack((a.centers(qi0), a.centers(qi1))),
+                       np.stack((b.centers(qk0), b.centers(qk1))), rsum)
         sweep = a.sweep(qi0, qi1)[:, None] + b.sweep(qk0, qk1)[None, :]
         slack = 2.0 * self.margin + _TOL
         fail = d0 + d1 <= sweep + slack
@@ -289,10 +327,8 @@ class PairFilter:
     def _subdivided(self, a: ArmSpheres, b: ArmSpheres, qi0, qi1, qk0, qk1, n: int,
                     gi, gk, d0, d1, sweep, rsum) -> bool:
         """The test on each of n equal parts of the motion, for the pairs (gi, gk) that failed it whole."""
-        t = (np.arange(1, n) / n)[:, None]
-        qi0, qi1, qk0, qk1 = (np.asarray(q, dtype=float) for q in (qi0, qi1, qk0, qk1))
-        ci = a.place_many(qi0 + t * (qi1 - qi0))[:, gi]
-        ck = b.place_many(qk0 + t * (qk1 - qk0))[:, gk]
+        ci = a.split_centers(qi0, qi1, n)[:, gi]
+        ck = b.split_centers(qk0, qk1, n)[:, gk]
         diff = ci - ck
         mid = np.sqrt(np.einsum("tpj,tpj->tp", diff, diff)) - rsum[gi, gk]
         D = np.vstack([d0[gi, gk], mid, d1[gi, gk]])  # (n + 1, pairs): gaps at the part ends

@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import enum
-from dataclasses import asdict, dataclass, field
+from dataclasses import asdict, dataclass, field, fields
 from typing import TYPE_CHECKING
 
 import numpy as np
@@ -48,15 +48,20 @@ class Stats:
     time_s: float = 0.0
 
     def add(self, other: Stats) -> None:
-        for k, v in asdict(other).items():
-            setattr(self, k, getattr(self, k) + v)
+        # By field name, not asdict: a search adds its counters several times per query,
+        # and asdict's deep copy cost more than the additions.
+        for k in _STATS_FIELDS:
+            setattr(self, k, getattr(self, k) + getattr(other, k))
 
     def minus(self, earlier: Stats) -> Stats:
         """The work done since ``earlier`` (a snapshot of the same counters)."""
-        return Stats(**{k: v - getattr(earlier, k) for k, v in asdict(self).items()})
+        return Stats(**{k: getattr(self, k) - getattr(earlier, k) for k in _STATS_FIELDS})
 
     def as_dict(self) -> dict:
         return asdict(self)
+
+
+_STATS_FIELDS = tuple(f.name for f in fields(Stats))
 
 
 @dataclass

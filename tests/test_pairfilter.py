@@ -32,10 +32,10 @@ def pair_world(robot, gap, yaw=np.pi):
     return World([(robot, se3([0, 0, 0])), (robot, se3([gap, 0.1 * gap, 0], [0, 0, yaw]))])
 
 
-def motion(robot, rng):
+def motion(robot, rng, longest=0.4):
     q0 = robot.sample_uniform(rng)
     d = rng.normal(size=robot.dof)
-    q1 = np.clip(q0 + d * rng.uniform(0.05, 0.4) / np.abs(d).max(), robot.lower, robot.upper)
+    q1 = np.clip(q0 + d * rng.uniform(0.05, longest) / np.abs(d).max(), robot.lower, robot.upper)
     return q0, q1
 
 
@@ -205,3 +205,60 @@ def test_cbls_paths_unchanged(panda, panda_roadmap):
         np.testing.assert_array_equal(a, b)
     assert e1.stats().pair_filtered > 0
     assert e1.stats().pair_checks < e0.stats().pair_checks
+
+
+
+def _sphere_gap(pf, i, qi0, qi1, k, qk0, qk1, t):
+    """The least gap between the two arms' spheres at fraction t of their motions,
+    from Pinocchio's placements (no kept centres)."""
+    a, b = pf.arms[i], pf.arms[k]
+    ci = a._place(qi0 + t * (qi1 - qi0))
+    ck = b._place(qk0 + t * (qk1 - qk0))
+    d = np.linalg.norm(ci[:, None] - ck[None], axis=2) - a.radius[:, None] - b.radius[None, :]
+    return d.min()
+
+
+def test_kept_centres_keep_the_filter_sound(panda):
+    """The centres a filter keeps (motion ends, the inner ends of split motions, an
+    arm that waits) do not loosen it: three close Pandas whose motions are each tested
+    against both other arms, in both argument orders, some of them waits; whenever it
+    answers apart, their spheres placed by Pinocchio at 65 points of the motions keep
+    more than the margin apart, swings whose middle only touches are never called
+    apart, and every kept centre is Pinocchio's for its key. Fails with the inner ends
+    of a moving arm taken as those of a wait (its start's centres)."""
+    rng = np.random.default_rng(31)
+    world = World([(panda, se3([0, 0, 0])), (panda, se3([0.55, 0.05, 0], [0, 0, np.pi])),
+                   (panda, se3([0.25, 0.5, 0], [0, 0, -np.pi / 2]))])
+    kept = PairFilter(world)
+    answers = {True: 0, False: 0}
+    for _ in range(60):
+        moves = []
+        for _ in range(3):
+            q0, q1 = motion(panda, rng, rng.choice([0.4, 1.5]))
+            moves.append((q0, q0.copy()) if rng.random() < 0.3 else (q0, q1))
+        for i, k in ((0, 1), (1, 0), (0, 2), (2, 1), (1, 2)):
+            got = kept.apart(i, *moves[i], k, *moves[k])
+            answers[got] += 1
+            if got:
+                worst = min(_sphere_gap(kept, i, *moves[i], k, *moves[k], t)
+                            for t in np.linspace(0.0, 1.0, 65))
+                assert worst > kept.margin, f"arms {i}, {k} called apart with spheres {worst:.4f} m apart"
+    # Swings of one arm's first joint across the other arm 1.1 m away, which waits
+    # reaching towards it: the ends are apart and the middle is not, so only the
+    # inner ends can tell; each is asked twice, in both orders (kept centres then).
+    swing = PairFilter(pair_world(panda, 1.1))
+    reach = np.array([0.0, 0.6, 0.0, -1.5, 0.0, 2.0, 0.8])
+    for amplitude in (1.6, 2.0, 2.4):
+        q0, q1 = reach.copy(), reach.copy()
+        q0[0], q1[0] = -amplitude, 1.2
+        for i, k, a, b in 2 * ((0, 1, (q0, q1), (reach, reach)), (1, 0, (reach, reach), (q0, q1))):
+            assert min(_sphere_gap(swing, i, *a, k, *b, t) for t in (0.0, 1.0)) > swing.margin
+            assert min(_sphere_gap(swing, i, *a, k, *b, t) for t in np.linspace(0, 1, 65)) < 0.0
+            assert not swing.apart(i, *a, k, *b)
+    record = 0
+    for arm in (*kept.arms, *swing.arms):
+        for key, c in arm._cache.items():
+            np.testing.assert_allclose(c, arm._place(np.frombuffer(key)), atol=1e-12)
+            record += 1
+    print(f"apart {answers[True]}, not proved {answers[False]}, {record} centres kept")
+    assert answers[True] > 50 and answers[False] > 50  # both answers, often
