@@ -67,10 +67,13 @@ steps instead:
 
 Among other arms (CBS/CBLS pass them as ``resting``), the rrtconnect fallback
 first looks for a path clear of them at their starts and goals, which CBS can
-let the arm take while they wait; and while the plan screens (deferred
+let the arm take while they wait (clear by the sampled check, at the screen's
+spacing while the plan screens: a preference, not an answer; CBS checks the
+answer's arm pairs and the plan certifies them); and while the plan screens (deferred
 certification) a root search certifies its own answer, halving a motion whose
 certificate fails, so that a failure costs one more search of this arm, not
-a new round of the whole plan. RRT-Connect itself runs on certified checks.
+a new round of the whole plan. RRT-Connect's own motions and states are checked
+certified.
 When CBS/CBLS find no answer on the grown graphs, :func:`composite_rrtconnect`
 (RRT-Connect in the composite space of all arms) gets a turn
 (``composite_after``, :mod:`lazymapf.multi.cbs`).
@@ -469,9 +472,17 @@ class _Root:
                 return ev.config_valid(arm, q) and all(ev.pair_config_valid(arm, q, k, r)
                                                        for k, r in resting)
 
+            # The resting arms are checked by samples (at the screen's spacing while the plan
+            # screens): which path keeps clear of them is this fallback's preference, not part
+            # of its answer, whose arm pairs CBS checks and the plan certifies. Their
+            # certificates cost more than the arm's own (the motions are long: 1.5-2 rad on
+            # 3-Panda cells). After the arm's own check, which refuses most motions tried
+            # where the obstacles crowd the arm (hard-3xmixed q01: 629 checks, 25 kept).
+            spacing = ev.screen_spacing
+
             def clear_motion(a, b) -> bool:
-                return ev.motion_valid(arm, a, b) and all(ev.arms_apart(arm, a, b, k, r, r)
-                                                          for k, r in resting)
+                return ev.motion_valid(arm, a, b) and all(
+                    ev.pair_samples_free(arm, a, b, k, r, r, spacing) for k, r in resting)
 
             def on_pause() -> bool:
                 if self.wall_tested:

@@ -401,6 +401,11 @@ class Evaluator:
                 if isinstance(checker, CertifiedMotions):
                     checker.exact  # noqa: B018 (a cached property: built now)
 
+    @property
+    def screen_spacing(self) -> float | None:
+        """The active screen's sample spacing (None: not screening, or at the resolution)."""
+        return self._screen_spacing if self.screening_active else None
+
     @contextmanager
     def screening(self, spacing: float | None = None) -> Iterator[None]:
         """Answer motions and pairs by the sampled check until certified (certified evaluators).

@@ -46,9 +46,14 @@ def test_fallback_path_is_clear_of_the_other_arm_at_rest(tight_swap):
     assert not ev.config_valid(0, tiny.vertices[0])
     rest = [(1, p.starts[1]), (1, p.goals[1])]
     graph = QueryGraph(tiny, [p.starts[0], p.goals[0]])
+    before = ev.stats()
     out = solve_root(graph, ev, 0, leastar, deadline=float("inf"), completion=Completion(), resting=rest)
     assert out.result.solved and out.fallback["trigger"] == "proved"
     assert out.fallback["clear_of_resting"] is True
+    # Clear by the sampled check (a preference of the fallback's, not its answer): no
+    # certificate, no pre-filter question, of the arm against the resting arm.
+    spent = ev.stats().minus(before)
+    assert spent.pair_checks == spent.pair_filtered == 0
     configs = out.result.configs
     for a, b in zip(configs[:-1], configs[1:]):
         assert ev.motion_valid(0, a, b)
