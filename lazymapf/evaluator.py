@@ -74,12 +74,6 @@ class CollisionChecker:
             geom.addCollisionPair(pin.CollisionPair(geom.getGeometryId(a), geom.getGeometryId(b)))
         self.num_pairs = len(pairs)
         self.data = model.createData()
-        self.gdata = geom.createData()
-        for req in self.gdata.collisionRequests:
-            req.enable_contact = False
-            req.num_max_contacts = 1
-        self.manager = (pin.BroadPhaseManager_DynamicAABBTreeCollisionManager(model, geom, self.gdata)
-                        if self.num_pairs else None)
         self.threads = max(1, int(threads))
         self._pool = (pin.BroadPhaseManagerPool_DynamicAABBTreeCollisionManager(model, geom, self.threads)
                       if self.num_pairs else None)
@@ -88,6 +82,26 @@ class CollisionChecker:
         # is the endpoint of every motion to or from it, and the same bytes always
         # get the same verdict, so a check answered here is the check's answer.
         self.known: dict[bytes, bool] | None = {} if memo else None
+
+    # Single configurations go through a broadphase manager of their own, built on
+    # first use: an arm-pair checker mostly checks motions (the pool above), and on a
+    # ring of eight arms most pair checkers never check a single configuration.
+    @cached_property
+    def gdata(self) -> pin.GeometryData:
+        """Geometry data of single-configuration checks (contacts off), built on first use."""
+        gdata = self.geom.createData()
+        for req in gdata.collisionRequests:
+            req.enable_contact = False
+            req.num_max_contacts = 1
+        return gdata
+
+    @cached_property
+    def manager(self):
+        """The broadphase manager of single-configuration checks (None without pairs),
+        built on first use."""
+        if not self.num_pairs:
+            return None
+        return pin.BroadPhaseManager_DynamicAABBTreeCollisionManager(self.model, self.geom, self.gdata)
 
     def collides(self, q: np.ndarray) -> bool:
         if self.manager is None:
@@ -456,6 +470,8 @@ class Evaluator:
             model, geom, pairs = self.world.checked_model(*scope)
             checker = self._collision[scope] = CollisionChecker(model, geom, pairs, self.threads,
                                                                 memo=self.cache_enabled)
+            if scope[1]:
+                checker.manager  # noqa: B018 (one arm's checks include single configurations: now)
         return checker
 
     def _motion_checker(self, scope: Scope) -> MotionChecker:
