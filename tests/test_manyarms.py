@@ -160,13 +160,7 @@ def test_failed_fallback_leaves_the_search_to_cbs(tight_swap, roadmap):
 
 
 def _solver(problem, roadmap, ev):
-    graphs = [QueryGraph(roadmap, [s, g]) for s, g in zip(problem.starts, problem.goals)]
-    valid = [g.edge_validity(ev, i) for i, g in enumerate(graphs)]
-
-    def solve(i, cs):
-        return SEARCHES["leastar"](graphs[i], valid[i], eps=1.0, constraints=cs or None,
-                                   wait_cost=1.0)
-    return solve
+    return _graph_solver(problem, roadmap, ev)[0]
 
 
 def test_conflict_table_update_equals_rebuild(six_ring, roadmap):
@@ -201,6 +195,71 @@ def test_prioritized_paths_are_conflict_free(six_ring, roadmap):
     assert all_conflicts(ev, [r.configs for r in found.results]) == []
     for r, cs in zip(found.results, found.constraints):
         assert r.solved
+
+
+def _graph_solver(problem, roadmap, ev):
+    """(solve, around, graphs): each arm's space-time LEA* on its query graph, the
+    graphs' neighbourhoods (prioritized planning's ``around``) and the graphs."""
+    graphs = [QueryGraph(roadmap, [s, g]) for s, g in zip(problem.starts, problem.goals)]
+    valid = [g.edge_validity(ev, i) for i, g in enumerate(graphs)]
+
+    def solve(i, cs):
+        return SEARCHES["leastar"](graphs[i], valid[i], eps=1.0, constraints=cs or None,
+                                   wait_cost=1.0)
+
+    def around(i, v):
+        ids, lens = graphs[i].neighbors(v)
+        return ids, lens, np.stack([graphs[i].config(y) for y in ids.tolist()])
+    return solve, around, graphs
+
+
+def test_detours_forbid_only_collisions_and_save_searches(six_ring, roadmap):
+    # With the detours of recurring collisions checked too, prioritized planning
+    # finds the same order and every arm the same optimum for it, in fewer searches.
+    problem = six_ring[1]
+    without = prioritized(6, _solver(problem, roadmap, Evaluator(problem.world)),
+                          PairMemo(Evaluator(problem.world)), list(range(6)), budget_end=float("inf"))
+    ev = Evaluator(problem.world)
+    solve, around, graphs = _graph_solver(problem, roadmap, ev)
+    found = prioritized(6, solve, PairMemo(ev), list(range(6)), budget_end=float("inf"),
+                        around=around)
+    assert found is not None and found.order == without.order
+    assert all_conflicts(ev, [r.configs for r in found.results]) == []
+    assert [r.cost for r in found.results] == pytest.approx([r.cost for r in without.results],
+                                                            rel=1e-12)
+    assert found.searches < without.searches
+    # Every constraint any search of an order is given forbids a motion (or a wait)
+    # that collides with an arm before it in that order: checked afresh.
+    from lazymapf.multi import prioritized as pp
+    ev = Evaluator(problem.world)
+    solve, around, graphs = _graph_solver(problem, roadmap, ev)
+    asked = []
+
+    def recording(i, cs):
+        asked.append((i, cs))
+        return solve(i, cs)
+    order = list(range(6))
+    results, *_ = pp.plan_in_order(6, order, recording, PairMemo(ev), float("inf"), around=around)
+    fresh = Evaluator(problem.world)
+    checked = set()
+    for arm, cs in asked:
+        for c in cs:
+            u, v, t0 = c[:3]
+            qu, qv = graphs[arm].config(u), graphs[arm].config(v)
+            hit = False
+            for h in order[:order.index(arm)]:
+                r = results[h]
+                lh = len(r.vertices) - 1
+                if len(c) == 4:
+                    if t0 != lh:
+                        continue
+                    q0 = q1 = r.configs[lh]
+                else:
+                    q0, q1 = r.configs[min(t0, lh)], r.configs[min(t0 + 1, lh)]
+                hit = hit or not fresh.arms_apart(arm, qu, qv, h, q0, q1)
+            assert hit, (arm, c)
+            checked.add((arm, c))
+    assert len(checked) > 10
 
 
 def test_constraint_for_an_arm_at_rest_is_open_ended(panda, roadmap):

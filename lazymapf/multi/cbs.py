@@ -120,6 +120,8 @@ class _Context:
     mode: str
     # The low level stops (OutOfTime) at this time: the fallback's turn, or its end.
     until: float | None = None
+    # The arms' graphs for prioritized planning's detours (prioritized.Around).
+    around: Callable | None = None
 
     def solve(self, arm: int, cs: ConstraintSet) -> SearchResult:
         return self.raw_solve(arm, cs, until=self.until)
@@ -181,6 +183,10 @@ class ConflictBasedSearch(Planner):
         wait_cost = settings.wait_cost
         graphs = [QueryGraph(rm, [s, g]) for rm, s, g in
                   zip(self.roadmaps, problem.starts, problem.goals)]
+        def around(i: int, v: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+            ids, lens = graphs[i].neighbors(v)
+            return ids, lens, np.stack([graphs[i].config(y) for y in ids.tolist()])
+
         # The clock is read before every motion check, the root's searches included.
         valid = [valid_until(deadline, g.edge_validity(evaluator, i)) for i, g in enumerate(graphs)]
 
@@ -216,7 +222,7 @@ class ConflictBasedSearch(Planner):
         turns: dict = {}  # what a composite turn that found nothing did
         try:
             status, best = self._search(problem, evaluator, settings, solve, stats, focal_w, deadline,
-                                        turns)
+                                        turns, around)
         except OutOfTime:
             status = Status.TIMEOUT
         extra = completion_extra([roots[i] for i in sorted(roots)])
@@ -240,14 +246,15 @@ class ConflictBasedSearch(Planner):
         extra.update(best.extra)
         return Outcome(Status.SOLVED, paths, stats, extra)
 
-    def _search(self, problem, evaluator, settings, solve, stats, focal_w, deadline, turns):
+    def _search(self, problem, evaluator, settings, solve, stats, focal_w, deadline, turns,
+                around=None):
         """Best-first search of the constraint tree; returns (status, CTNode or None).
 
         The node's ``extra`` says which method produced it (and why the fallback ran);
         ``turns`` gets the record of a composite turn that found nothing.
         """
         opts = settings
-        ctx = _Context(solve, PairMemo(evaluator), deadline, opts.high_level)
+        ctx = _Context(solve, PairMemo(evaluator), deadline, opts.high_level, around=around)
         started = time.perf_counter()
         n = problem.num_arms
         empty = ConstraintSet()
@@ -405,7 +412,8 @@ class ConflictBasedSearch(Planner):
         t0 = time.perf_counter()
         try:
             found = prioritized(n, ctx.solve, ctx.memo, order, budget_end, seed=settings.seed,
-                                external=extra, max_searches=settings.prioritized_searches or None)
+                                external=extra, max_searches=settings.prioritized_searches or None,
+                                around=ctx.around)
         except OutOfTime:
             if not ctx.interrupted():
                 raise

@@ -15,7 +15,16 @@ its path is clear of every earlier arm:
   forbids the motion for good from T_h: ``(u, v, T_h, FOREVER)``, since h
   sits there for ever;
 - a collision while the arm itself waits at its goal is a goal-wait
-  constraint ``(g, g, t)``: the arm arrives only after t.
+  constraint ``(g, g, t)``: the arm arrives only after t;
+- a collision on a move u -> v with an arm h at a step where an earlier
+  path of the same arm collided with h on a move out of u (into v) also
+  checks against h at that step the :data:`DETOURS` shortest other moves out
+  of u (into v): the moves u -> y (y -> v), y a neighbour, ranked by the edge
+  length plus the L1 distance from y to v (from u to y); those that collide
+  are forbidden as above. Told only about u -> v, the next search takes the
+  move beside it, which in a crowded cell collides with h as well: on rings
+  of six to eight arms most constraints of an arm's later searches were such
+  neighbours, one search each.
 
 Every such constraint forbids exactly motions that collide (checked with
 ``evaluator.arms_apart`` on the common grid, as every CBS conflict), so the
@@ -34,17 +43,24 @@ import time
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 
-from ..result import SearchResult
+import numpy as np
+
+from ..result import SearchResult, Status
 from ..search.spacetime import FOREVER, ConstraintSet
 from .conflicts import PairMemo, pair_conflict_steps, steps_apart
 
 # Steps after a collision at which the same motion is checked against the same arm again
 # (and forbidden where it collides too).
 LOOK_AHEAD = 4
+# Detours checked per side of a colliding move (module doc).
+DETOURS = 6
 
 Solve = Callable[[int, ConstraintSet], SearchResult]
 External = Callable[[int, SearchResult], set]
 """Constraints from outside the arms (moving obstacles) that a path breaks."""
+Around = Callable[[int, int], tuple[np.ndarray, np.ndarray, np.ndarray]]
+"""``around(arm, v)``: the neighbours of vertex v in arm's graph, their edge
+lengths and configurations (the detours of a colliding move come from there)."""
 
 
 @dataclass
@@ -58,19 +74,63 @@ class PrioritizedResult:
     constraints: list[ConstraintSet] = field(default_factory=list)
 
 
+def _move_apart(memo: PairMemo, arm: int, u: int, v: int, qu: np.ndarray, qv: np.ndarray,
+                h: int, rh: SearchResult, t: int) -> bool:
+    """Is arm ``arm``'s move u -> v (at qu, qv) during step t apart from arm h on
+    its path ``rh`` (padded by waiting at its end)? :func:`~.conflicts.steps_apart`."""
+    move = SearchResult(Status.SOLVED, [u, v], np.stack([qu, qv]))
+    lh = len(rh.vertices) - 1
+    th = (t, t + 1) if t < lh else (lh, lh)
+    if arm < h:
+        return steps_apart(memo, arm, move, 0, 1, h, rh, *th)
+    return steps_apart(memo, h, rh, *th, arm, move, 0, 1)
+
+
+def _detours(around: Around, arm: int, v: int, other: int,
+             q_other: np.ndarray) -> list[tuple[int, np.ndarray]]:
+    """The :data:`DETOURS` neighbours y of v but ``other`` with the shortest
+    edge v - y plus L1 distance from y to ``q_other`` (ties: graph order)."""
+    ids, lens, configs = around(arm, v)
+    score = lens + np.abs(configs - q_other).sum(axis=1)
+    picked = [k for k in np.argsort(score, kind="stable").tolist() if ids[k] != other]
+    return [(int(ids[k]), configs[k]) for k in picked[:DETOURS]]
+
+
 def arm_constraints(memo: PairMemo, arm: int, res: SearchResult,
-                    higher: Sequence[tuple[int, SearchResult]]) -> set[tuple[int, ...]]:
+                    higher: Sequence[tuple[int, SearchResult]],
+                    around: Around | None = None,
+                    met: dict[tuple[int, int], set[tuple[int, int]]] | None = None,
+                    ) -> set[tuple[int, ...]]:
     """The constraints that forbid the motions of ``res`` (arm ``arm``'s path)
-    colliding with the fixed paths of the arms in ``higher`` (see module doc)."""
+    colliding with the fixed paths of the arms in ``higher`` (see module doc).
+
+    With ``around`` and ``met`` (the earlier paths' colliding moves, by arm h
+    and step, every step from h's arrival on counted as that arrival): the
+    colliding detours of a recurring collision too (module doc); ``met`` gets
+    this path's colliding moves."""
     out: set[tuple[int, ...]] = set()
     vj = res.vertices
     lj = len(vj) - 1
+    fresh: list[tuple[tuple[int, int], tuple[int, int]]] = []
     for h, rh in higher:
         i, k = (arm, h) if arm < h else (h, arm)
         ri, rk = (res, rh) if arm < h else (rh, res)
         lh = len(rh.vertices) - 1
         for t in pair_conflict_steps(memo, ri, rk, i, k):
             u, v = (vj[t], vj[t + 1]) if t < lj else (vj[lj], vj[lj])
+            before = () if met is None else met.get((h, min(t, lh)), ())
+            if met is not None:
+                fresh.append(((h, min(t, lh)), (u, v)))
+            if around is not None and u != v and before:
+                qu, qv = res.configs[t], res.configs[t + 1]
+                if any(a == u for a, _ in before):
+                    for y, qy in _detours(around, arm, u, v, qv):
+                        if not _move_apart(memo, arm, u, y, qu, qy, h, rh, t):
+                            out.add((u, y, lh, FOREVER) if t >= lh else (u, y, t))
+                if any(b == v for _, b in before):
+                    for y, qy in _detours(around, arm, v, u, qu):
+                        if not _move_apart(memo, arm, y, v, qy, qv, h, rh, t):
+                            out.add((y, v, lh, FOREVER) if t >= lh else (y, v, t))
             if t >= lh:
                 out.add((u, v, lh, FOREVER))
                 continue
@@ -82,12 +142,14 @@ def arm_constraints(memo: PairMemo, arm: int, res: SearchResult,
                 ti, tk = (own, (s, s + 1)) if arm < h else ((s, s + 1), own)
                 if not steps_apart(memo, i, ri, *ti, k, rk, *tk):
                     out.add((u, v, s))
+    for key, move in fresh:
+        met.setdefault(key, set()).add(move)
     return out
 
 
 def plan_in_order(n: int, order: Sequence[int], solve: Solve, memo: PairMemo,
                   budget_end: float, external: External | None = None,
-                  caps: Sequence[int] | None = None,
+                  caps: Sequence[int] | None = None, around: Around | None = None,
                   ) -> tuple[list[SearchResult | None], list[ConstraintSet], int, int | None, bool]:
     """Plan the arms in ``order``; returns (results, constraints, searches,
     failed arm or None, whether that arm failed on its cap).
@@ -99,7 +161,8 @@ def plan_in_order(n: int, order: Sequence[int], solve: Solve, memo: PairMemo,
     collided on: an arm they block for good (most often one at rest on its
     way) finds a neighbouring motion that collides as well, hundreds of
     times, each search adding a few constraints. ``external`` adds the
-    constraints of moving obstacles, as CBS's ``external_conflicts`` do.
+    constraints of moving obstacles, as CBS's ``external_conflicts`` do;
+    ``around`` the arms' graphs, for the detours of colliding moves (module doc).
     """
     results: list[SearchResult | None] = [None] * n
     constraints = [ConstraintSet() for _ in range(n)]
@@ -108,6 +171,7 @@ def plan_in_order(n: int, order: Sequence[int], solve: Solve, memo: PairMemo,
     for arm in order:
         cs = ConstraintSet()
         tries = 0
+        met: dict = {}  # (earlier arm, step) -> this arm's colliding moves so far
         while True:
             if time.perf_counter() > budget_end:
                 return results, constraints, searches, arm, False
@@ -118,7 +182,7 @@ def plan_in_order(n: int, order: Sequence[int], solve: Solve, memo: PairMemo,
             tries += 1
             if not res.solved:
                 return results, constraints, searches, arm, False
-            new = arm_constraints(memo, arm, res, done)
+            new = arm_constraints(memo, arm, res, done, around, met)
             if external is not None:
                 new |= external(arm, res) - cs.items
             if not new:
@@ -134,7 +198,8 @@ def plan_in_order(n: int, order: Sequence[int], solve: Solve, memo: PairMemo,
 def prioritized(n: int, solve: Solve, memo: PairMemo, first_order: Sequence[int],
                 budget_end: float, seed: int = 0,
                 external: External | None = None,
-                max_searches: int | None = None) -> PrioritizedResult | None:
+                max_searches: int | None = None,
+                around: Around | None = None) -> PrioritizedResult | None:
     """Try priority orders, starting with ``first_order``, until one succeeds or
     ``budget_end`` passes (see module doc for the order rule).
 
@@ -144,7 +209,7 @@ def prioritized(n: int, solve: Solve, memo: PairMemo, first_order: Sequence[int]
     tried again), so arms that block each other in every order get the
     searches they need in the end. Searches are memoised on (arm,
     constraints): an order that keeps the first arms of the one before
-    replans them for free.
+    replans them for free. ``around``: as :func:`plan_in_order`.
     """
     rng = random.Random(seed)
     known: dict[tuple[int, ConstraintSet], SearchResult] = {}
@@ -164,7 +229,7 @@ def prioritized(n: int, solve: Solve, memo: PairMemo, first_order: Sequence[int]
         tried.add(tuple(order))
         orders += 1
         results, constraints, s, failed, capped = plan_in_order(n, order, solve, memo, budget_end,
-                                                                external, caps)
+                                                                external, caps, around)
         searches += s
         if failed is None:
             return PrioritizedResult(list(results), order, orders, searches, constraints)
