@@ -190,29 +190,51 @@ def run_one(path):
             row["traj_contacts"] = len(dense_contacts(scene.world, tpaths, res, factor=4))
     return row
 
-if __name__ == "__main__":
-    if sys.argv[1] == "gen":
-        seed = int(sys.argv[sys.argv.index("--seed") + 1]) if "--seed" in sys.argv else 9100
-        gen(sys.argv[2], seed, "--no-walls" in sys.argv)
-    elif sys.argv[1] == "extra":
-        seed = int(sys.argv[sys.argv.index("--seed") + 1]) if "--seed" in sys.argv else 9700
-        extra(sys.argv[2], seed, "--no-walls" in sys.argv)
-    elif sys.argv[1] == "one":
-        print(json.dumps(run_one(sys.argv[2])))
+def run_all(out, res, filt=""):
+    """Plan every scene under ``out`` in its own process, appending rows to ``res`` (resumes)."""
+    done = set()
+    if os.path.exists(res):
+        done = {json.loads(l)["scene"] for l in open(res)}
+    for p in sorted(glob.glob(f"{out}/*/*.toml")):
+        if filt not in p or p in done:
+            continue
+        try:
+            r = subprocess.run([sys.executable, __file__, "one", p], capture_output=True, text=True, timeout=900)
+            row = json.loads(r.stdout.strip().splitlines()[-1]) if r.returncode == 0 else {"scene": p, "status": "error", "err": r.stderr[-500:]}
+        except subprocess.TimeoutExpired:
+            row = {"scene": p, "status": "hang"}
+        with open(res, "a") as f:
+            f.write(json.dumps(row) + "\n")
+        print(row["scene"].split("/")[-2:], row["status"], row.get("time_s"), row.get("contacts"), row.get("traj_contacts"), flush=True)
+
+
+def main(argv=None):
+    import argparse
+    ap = argparse.ArgumentParser(description="Held-out scenes: generate them, plan them with the "
+                                 "defaults, re-check every answer at 4x the resolution.")
+    sub = ap.add_subparsers(dest="command", required=True)
+    for name, default, what in (("gen", 9100, "the shipped kinds"), ("extra", 9700, "the kinds gen under-covers")):
+        g = sub.add_parser(name, help=f"write new-seeded scenes of {what} under DIR")
+        g.add_argument("dir")
+        g.add_argument("--seed", type=int, default=default)
+        g.add_argument("--no-walls", action="store_true",
+                       help="keep only queries lazymapf.walls does not prove infeasible")
+    r = sub.add_parser("run", help="plan every DIR/*/*.toml in its own process, rows to OUT.jsonl")
+    r.add_argument("dir")
+    r.add_argument("out")
+    r.add_argument("--filter", default="", help="only scene paths containing this text")
+    o = sub.add_parser("one", help="plan one scene; print its JSON row")
+    o.add_argument("scene")
+    args = ap.parse_args(argv)
+    if args.command == "gen":
+        gen(args.dir, args.seed, args.no_walls)
+    elif args.command == "extra":
+        extra(args.dir, args.seed, args.no_walls)
+    elif args.command == "one":
+        print(json.dumps(run_one(args.scene)))
     else:
-        out, res = sys.argv[2], sys.argv[3]
-        filt = sys.argv[5] if len(sys.argv) > 5 else ""
-        done = set()
-        if os.path.exists(res):
-            done = {json.loads(l)["scene"] for l in open(res)}
-        for p in sorted(glob.glob(f"{out}/*/*.toml")):
-            if filt not in p or p in done:
-                continue
-            try:
-                r = subprocess.run([sys.executable, __file__, "one", p], capture_output=True, text=True, timeout=900)
-                row = json.loads(r.stdout.strip().splitlines()[-1]) if r.returncode == 0 else {"scene": p, "status": "error", "err": r.stderr[-500:]}
-            except subprocess.TimeoutExpired:
-                row = {"scene": p, "status": "hang"}
-            with open(res, "a") as f:
-                f.write(json.dumps(row) + "\n")
-            print(row["scene"].split("/")[-2:], row["status"], row.get("time_s"), row.get("contacts"), row.get("traj_contacts"), flush=True)
+        run_all(args.dir, args.out, args.filter)
+
+
+if __name__ == "__main__":
+    main()
