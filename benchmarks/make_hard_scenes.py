@@ -106,7 +106,10 @@ def screened(robots, bases, obstacles, rng, queries: int, yaws) -> list[Scene]:
     return kept
 
 
-def main() -> None:
+def main(argv: list[str] | None = None) -> None:
+    import argparse
+    argparse.ArgumentParser(description="Rewrite the shipped hard-* scene sets under "
+                            "benchmarks/scenes (deterministic: the same files).").parse_args(argv)
     for name, robots, boxes, queries, seed in SETS:
         rng = np.random.default_rng(seed)
         if len(robots) <= 3:
