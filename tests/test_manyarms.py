@@ -159,6 +159,24 @@ def test_failed_fallback_leaves_the_search_to_cbs(tight_swap, roadmap):
     assert_dense_valid(tight_swap.world, result, ev.resolution)
 
 
+def test_failed_fallback_says_which_arms_stopped_it(tight_swap, roadmap):
+    # Every order fails on the tight swap (above): the record names the arm each order
+    # stopped on, and a plan cut off after it says what the turn tried.
+    ev = Evaluator(tight_swap.world)
+    record: dict = {}
+    found = prioritized(2, _solver(tight_swap, roadmap, ev), PairMemo(ev), [0, 1],
+                        budget_end=float("inf"), record=record)
+    assert found is None
+    assert record["orders_tried"] == 2 and record["searches"] >= 2
+    assert sorted(a for a, _ in record["failed_arms"]) == [0, 1]
+    assert sum(c for _, c in record["failed_arms"]) == 2
+    result, _ = plan("cbls", tight_swap, roadmap, max_ct_nodes=1, wait_cost=2.0)
+    assert not result.solved
+    assert result.extra["prioritized"]["failed_arms"] == record["failed_arms"]
+    assert "prioritized planning tried 2 priority orders" in result.extra["reason"]
+    assert "arm 1 (panda) 1 time" in result.extra["reason"]
+
+
 def _solver(problem, roadmap, ev):
     return _graph_solver(problem, roadmap, ev)[0]
 

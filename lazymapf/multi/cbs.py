@@ -219,7 +219,7 @@ class ConflictBasedSearch(Planner):
             return res
 
         status, best = Status.NO_SOLUTION, None
-        turns: dict = {}  # what a composite turn that found nothing did
+        turns: dict = {}  # what a prioritized or composite turn that found nothing did
         try:
             status, best = self._search(problem, evaluator, settings, solve, stats, focal_w, deadline,
                                         turns, around)
@@ -230,6 +230,9 @@ class ConflictBasedSearch(Planner):
             extra.update(turns)
             if "reason" not in extra:
                 extra["reason"] = _ct_reason(status, stats, settings)
+                if turns.get("prioritized"):
+                    names = [arm.robot.name for arm in evaluator.world.arms]
+                    extra["reason"] += "; " + _prioritized_clause(turns, names)
             elif status is Status.TIMEOUT:  # in a root search (roots run in arm order)
                 solved = sum(out.result.solved for out in roots.values())
                 extra["reason"] += f" ({solved} of {problem.num_arms} arms had found a path)"
@@ -251,7 +254,7 @@ class ConflictBasedSearch(Planner):
         """Best-first search of the constraint tree; returns (status, CTNode or None).
 
         The node's ``extra`` says which method produced it (and why the fallback ran);
-        ``turns`` gets the record of a composite turn that found nothing.
+        ``turns`` gets the record of a prioritized or composite turn that found nothing.
         """
         opts = settings
         ctx = _Context(solve, PairMemo(evaluator), deadline, opts.high_level, around=around)
@@ -304,7 +307,7 @@ class ConflictBasedSearch(Planner):
                     # max_ct_nodes cut the tree off: the fallback gets the time left.
                     ctx.until = None
                     found = self._fallback(node, ctx, settings, deadline,
-                                           f"max_ct_nodes = {max_nodes} reached")
+                                           f"max_ct_nodes = {max_nodes} reached", turns)
                     return (Status.SOLVED, found) if found is not None else (Status.TIMEOUT, None)
                 now = time.perf_counter()
                 if pending and (stats.ct_nodes >= ct_bound or now >= ctx.until):
@@ -317,7 +320,7 @@ class ConflictBasedSearch(Planner):
                                     f"{opts.prioritized_after:g} of the time limit")
                     share = FALLBACK_SHARE if many else FEW_ARMS_FALLBACK_SHARE
                     ctx.until = now + share * (deadline - now)
-                    found = self._fallback(node, ctx, settings, ctx.until, trigger)
+                    found = self._fallback(node, ctx, settings, ctx.until, trigger, turns)
                     ctx.until = composite_at
                     if found is not None:
                         return Status.SOLVED, found
@@ -397,8 +400,9 @@ class ConflictBasedSearch(Planner):
         return CTNode(node.constraints, best.results, node.cost, best.table.count, table=best.table)
 
     def _fallback(self, node: CTNode, ctx: _Context, settings, budget_end: float,
-                  trigger: str) -> CTNode | None:
-        """Prioritized planning, until ``budget_end``; None if no order succeeded in time.
+                  trigger: str, turns: dict) -> CTNode | None:
+        """Prioritized planning, until ``budget_end``; None if no order succeeded in time
+        (and its record in ``turns``).
 
         The first order puts first the arms that CBS constrained most in ``node``
         (the most contested ones), then the longer paths.
@@ -410,16 +414,18 @@ class ConflictBasedSearch(Planner):
             def extra(arm: int, res: SearchResult) -> set:
                 return set(self.external_conflicts(arm, res.vertices, res.configs))
         t0 = time.perf_counter()
+        record: dict = {}
         try:
             found = prioritized(n, ctx.solve, ctx.memo, order, budget_end, seed=settings.seed,
                                 external=extra, max_searches=settings.prioritized_searches or None,
-                                around=ctx.around)
+                                around=ctx.around, record=record)
         except OutOfTime:
             if not ctx.interrupted():
                 raise
             found = None
         info = {"prioritized_trigger": trigger, "prioritized_time_s": time.perf_counter() - t0}
         if found is None:
+            turns.update(info, prioritized=record)
             return None
         return CTNode(tuple(found.constraints), tuple(found.results),
                       sum(r.cost for r in found.results),
@@ -535,6 +541,19 @@ def _ct_reason(status: Status, stats: Stats, settings: CBSSettings) -> str:
             return f"max_ct_nodes = {settings.max_ct_nodes} reached with arm-arm conflicts left"
         return f"the time limit of {settings.time_limit:g} s ran out resolving arm-arm conflicts {nodes}"
     return f"every arm reaches its goal alone, but no conflict-free combination exists on the graphs ({nodes})"
+
+
+def _prioritized_clause(turns: dict, names: list[str]) -> str:
+    """What a prioritized turn that found nothing tried (``turns`` as :meth:`_fallback` fills it)."""
+    rec = turns["prioritized"]
+    tried = rec.get("orders_tried", 0)
+    text = (f"prioritized planning tried {tried} priority order{'s' if tried != 1 else ''} "
+            f"in {turns['prioritized_time_s']:.1f} s")
+    failed = rec.get("failed_arms")
+    if failed:
+        text += ", stopped by " + ", ".join(
+            f"arm {a + 1} ({names[a]}) {c} time{'s' if c != 1 else ''}" for a, c in failed)
+    return text
 
 
 def _honours(vertices: list[int], cs: ConstraintSet) -> bool:

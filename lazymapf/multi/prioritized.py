@@ -199,7 +199,8 @@ def prioritized(n: int, solve: Solve, memo: PairMemo, first_order: Sequence[int]
                 budget_end: float, seed: int = 0,
                 external: External | None = None,
                 max_searches: int | None = None,
-                around: Around | None = None) -> PrioritizedResult | None:
+                around: Around | None = None,
+                record: dict | None = None) -> PrioritizedResult | None:
     """Try priority orders, starting with ``first_order``, until one succeeds or
     ``budget_end`` passes (see module doc for the order rule).
 
@@ -210,6 +211,12 @@ def prioritized(n: int, solve: Solve, memo: PairMemo, first_order: Sequence[int]
     searches they need in the end. Searches are memoised on (arm,
     constraints): an order that keeps the first arms of the one before
     replans them for free. ``around``: as :func:`plan_in_order`.
+
+    ``record`` (filled as the orders go, so that it holds when the caller's
+    clock interrupts a search): ``orders_tried``, ``searches`` (in the orders
+    that ended) and
+    ``failed_arms``, ``[arm, orders it failed]`` pairs, most failures first:
+    the arms that no order got through (on no path or on its search cap).
     """
     rng = random.Random(seed)
     known: dict[tuple[int, ConstraintSet], SearchResult] = {}
@@ -225,14 +232,23 @@ def prioritized(n: int, solve: Solve, memo: PairMemo, first_order: Sequence[int]
     order = list(first_order)
     tried: set[tuple[int, ...]] = set()
     orders = searches = 0
+    failures: dict[int, int] = {}
     while time.perf_counter() <= budget_end:
         tried.add(tuple(order))
         orders += 1
+        if record is not None:
+            record["orders_tried"] = orders
         results, constraints, s, failed, capped = plan_in_order(n, order, solve, memo, budget_end,
                                                                 external, caps, around)
         searches += s
+        if record is not None:
+            record["searches"] = searches
         if failed is None:
             return PrioritizedResult(list(results), order, orders, searches, constraints)
+        if record is not None and time.perf_counter() <= budget_end:  # not stopped by the clock
+            failures[failed] = failures.get(failed, 0) + 1
+            record["failed_arms"] = sorted(([a, c] for a, c in failures.items()),
+                                           key=lambda ac: (-ac[1], ac[0]))
         if capped:
             caps[failed] *= 2
             tried.clear()  # with a larger cap an order tried before may succeed
