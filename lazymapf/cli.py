@@ -261,6 +261,9 @@ def _cmd_plan(args: argparse.Namespace) -> int:
     wrote, failed = write_outputs(args, payload, render, csv)
     if not args.quiet:
         print(summary_line(plan, wrote))
+        if not plan.solved and plan.extra.get("reason"):
+            # Why, beside the summary (stdout keeps its one line for scripts).
+            print(f"{plan.planner}: not solved: {plan.extra['reason']}", file=sys.stderr)
     if failed:
         return _error(failed)
     return EXIT_SOLVED if plan.solved else EXIT_UNSOLVED

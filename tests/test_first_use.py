@@ -54,9 +54,12 @@ def test_unsolved_html_replaces_a_stale_file_and_says_so(tmp_path, cache, capsys
     code = main(["plan", str(DEMO), "--n", str(N), "--time-limit", "1e-6", "--html", str(html),
                  "--json", str(tmp_path / "plan.json")])
     assert code == 1
-    line = capsys.readouterr().out.strip()
+    out = capsys.readouterr()
+    line = out.out.strip()
     assert line.startswith("cbls: timeout after ") and "cost" not in line
     assert f"wrote {tmp_path / 'plan.json'}, {html} (the scene only: no motion" in line
+    reason = json.loads((tmp_path / "plan.json").read_text())["reason"]
+    assert f"cbls: not solved: {reason}" in out.err.splitlines()
     text = html.read_text()
     assert "earlier run" not in text and "<html" in text.lower()
     assert json.loads((tmp_path / "plan.json").read_text())["status"] == "timeout"
