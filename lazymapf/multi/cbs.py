@@ -185,7 +185,7 @@ class ConflictBasedSearch(Planner):
                   zip(self.roadmaps, problem.starts, problem.goals)]
         def around(i: int, v: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
             ids, lens = graphs[i].neighbors(v)
-            return ids, lens, np.stack([graphs[i].config(y) for y in ids.tolist()])
+            return ids, lens, graphs[i].all_configs[ids]
 
         # The clock is read before every motion check, the root's searches included.
         valid = [valid_until(deadline, g.edge_validity(evaluator, i)) for i, g in enumerate(graphs)]
