@@ -74,16 +74,22 @@ class PrioritizedResult:
     constraints: list[ConstraintSet] = field(default_factory=list)
 
 
+def _apart(memo: PairMemo, arm: int, res: SearchResult, own: tuple[int, int],
+           h: int, rh: SearchResult, other: tuple[int, int]) -> bool:
+    """:func:`~.conflicts.steps_apart` of arm ``arm``'s steps ``own`` of ``res`` and arm
+    h's steps ``other`` of ``rh``, the pair put in index order as it takes them."""
+    if arm < h:
+        return steps_apart(memo, arm, res, *own, h, rh, *other)
+    return steps_apart(memo, h, rh, *other, arm, res, *own)
+
+
 def _move_apart(memo: PairMemo, arm: int, u: int, v: int, qu: np.ndarray, qv: np.ndarray,
                 h: int, rh: SearchResult, t: int) -> bool:
     """Is arm ``arm``'s move u -> v (at qu, qv) during step t apart from arm h on
-    its path ``rh`` (padded by waiting at its end)? :func:`~.conflicts.steps_apart`."""
+    its path ``rh`` (padded by waiting at its end)?"""
     move = SearchResult(Status.SOLVED, [u, v], np.stack([qu, qv]))
     lh = len(rh.vertices) - 1
-    th = (t, t + 1) if t < lh else (lh, lh)
-    if arm < h:
-        return steps_apart(memo, arm, move, 0, 1, h, rh, *th)
-    return steps_apart(memo, h, rh, *th, arm, move, 0, 1)
+    return _apart(memo, arm, move, (0, 1), h, rh, (t, t + 1) if t < lh else (lh, lh))
 
 
 def _detours(around: Around, arm: int, v: int, other: int,
@@ -139,8 +145,7 @@ def arm_constraints(memo: PairMemo, arm: int, res: SearchResult,
             # h is still in the way, collides again: one more search per step.
             own = (min(t, lj), min(t + 1, lj))
             for s in range(t + 1, min(t + 1 + LOOK_AHEAD, lh)):
-                ti, tk = (own, (s, s + 1)) if arm < h else ((s, s + 1), own)
-                if not steps_apart(memo, i, ri, *ti, k, rk, *tk):
+                if not _apart(memo, arm, res, own, h, rh, (s, s + 1)):
                     out.add((u, v, s))
     for key, move in fresh:
         met.setdefault(key, set()).add(move)
