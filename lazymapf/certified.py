@@ -50,6 +50,7 @@ are made only for the pairs that this bound does not already certify.
 from __future__ import annotations
 
 from collections import deque
+from typing import NamedTuple
 
 import coal
 import numpy as np
@@ -376,6 +377,16 @@ class CertifiedChecker:
         return True, visited
 
 
+class FirstGrid(NamedTuple):
+    """What :meth:`SweptSampleCertifier.first_try` found on one motion's first grid."""
+
+    q0: bytes  # the motion's ends, as float64 bytes: the verdicts are of this motion only
+    q1: bytes
+    n: int  # the grid: samples k / n of the motion, k = 0..n, each geometry inflated for it
+    passed: np.ndarray  # grid indices k that passed, every pair inflated per geometry
+    touched: int  # the grid index that touched (-1: none did)
+
+
 class SweptSampleCertifier:
     """Certifies a motion with batched collision checks (no distances).
 
@@ -470,16 +481,27 @@ class SweptSampleCertifier:
     def motion_free(self, q0: np.ndarray, q1: np.ndarray) -> tuple[bool, int]:
         """(certified free, configurations checked) on the motion's first grid, every pair
         inflated per geometry, stopping at the first touch; False only means "not certified"."""
+        ok, checked, _ = self.first_try(q0, q1)
+        return ok, checked
+
+    def first_try(self, q0: np.ndarray, q1: np.ndarray) -> tuple[bool, int, FirstGrid | None]:
+        """:meth:`motion_free`, and what it found on a first grid that did not certify
+        (None when certified), for :meth:`refined_free` to start from instead of checking
+        those samples again."""
         if not self.num_pairs:
-            return True, 0
+            return True, 0, None
+        q0, q1 = np.asarray(q0, dtype=float), np.asarray(q1, dtype=float)
         q0, dq, sweep, n = self._grid(q0, q1)
-        samples = np.asfortranarray((q0 + (bisection_order(n) / n)[:, None] * dq).T)
+        order = bisection_order(n)
+        samples = np.asfortranarray((q0 + (order / n)[:, None] * dq).T)
         pool, shapes = self._all
         self._inflate(shapes, sweep, n)
         idx = np.flatnonzero(pin.computeCollisionsInParallel(1, pool, samples, True, True))
+        # One thread checks the samples in their order: every one before the first touch passed.
         if idx.size:
-            return False, int(idx[0]) + 1
-        return True, n + 1
+            k = int(idx[0])
+            return False, k + 1, FirstGrid(q0.tobytes(), q1.tobytes(), n, order[:k], int(order[k]))
+        return True, n + 1, None
 
     def _passing(self, q0: np.ndarray, dq: np.ndarray, t: np.ndarray, sweep: np.ndarray,
                  rel: np.ndarray | None, n: int) -> np.ndarray:
@@ -499,8 +521,8 @@ class SweptSampleCertifier:
                 1, self._rel_pool, np.asfortranarray(samples[:, ok]), True, False), dtype=bool)
         return ok
 
-    def refined_free(self, q0: np.ndarray, q1: np.ndarray,
-                     budget: int = REFINE_BUDGET) -> tuple[bool, int]:
+    def refined_free(self, q0: np.ndarray, q1: np.ndarray, budget: int = REFINE_BUDGET,
+                     first: FirstGrid | None = None) -> tuple[bool, int]:
         """(certified free, configurations checked): :meth:`motion_free`'s certificate
         on a grid that is halved only where it fails (close pairs split, if any).
 
@@ -512,23 +534,46 @@ class SweptSampleCertifier:
         the motion when all are. So a motion passing within a few mm of something
         costs samples only near that place. False (not certified) when a touching
         sample touches at no inflation at all (the hulls themselves), when an
-        interval would get shorter than ``min_step`` or past ``budget`` checked
-        configurations: conservative advancement decides then.
+        interval would get shorter than ``min_step`` or past ``budget``
+        configurations (counting those ``first`` holds): conservative advancement
+        decides then.
+
+        ``first``: what :meth:`first_try` found on this motion's first grid. Its
+        passed samples are not checked again: every pair inflated per geometry is
+        at least the inflation the split test gives the close pairs (their approach
+        bound is at most the two sweeps), and the same for the others. Without close
+        pairs its touching sample is the same test's touch too. The same verdict as
+        without it, with fewer configurations checked. A ``first`` of another motion or
+        grid raises ValueError (its verdicts say nothing about this grid's samples).
         """
         if not self.num_pairs:
             return True, 0
+        q0, q1 = np.asarray(q0, dtype=float), np.asarray(q1, dtype=float)
         q0, dq, sweep, n = self._grid(q0, q1)
         rel = self._Wrel @ np.abs(dq) if self.splits else None
         step = float(np.abs(dq).max(initial=0.0))
         t = np.arange(n + 1)
-        ok = self._passing(q0, dq, t / n, sweep, rel, n)
-        checked = n + 1
+        if first is None:
+            ok = self._passing(q0, dq, t / n, sweep, rel, n)
+            reused = 0
+        else:
+            if first.n != n or first.q0 != q0.tobytes() or first.q1 != q1.tobytes():
+                raise ValueError("first-grid verdicts of another motion or grid")
+            ok = np.zeros(n + 1, dtype=bool)
+            ok[first.passed] = True
+            todo = ~ok
+            if first.touched >= 0 and not self.splits:
+                todo[first.touched] = False  # the same test touched there
+            reused = n + 1 - int(todo.sum())
+            if reused <= n:
+                ok[todo] = self._passing(q0, dq, t[todo] / n, sweep, rel, n)
+        checked = n + 1  # the budget counts the first grid whole, reused or not
         if ok.all():
-            return True, checked
+            return True, checked - reused
         # a sample whose hulls touch with no inflation fails at every level: give up now
         bad = t[~ok]
         if not self._passing(q0, dq, bad / n, 0.0 * sweep, None if rel is None else 0.0 * rel, 1).all():
-            return False, checked + bad.size
+            return False, checked + bad.size - reused
         checked += bad.size
         passed = set(t[ok].tolist())
         # intervals [p, p + 1] of the current grid not certified yet, by left end (a few:
@@ -536,18 +581,18 @@ class SweptSampleCertifier:
         left = np.flatnonzero(~(ok[:-1] & ok[1:])).tolist()
         while left:
             if step / n < self.min_step:  # as conservative advancement: no shorter split
-                return False, checked
+                return False, checked - reused
             n *= 2
             passed = {2 * p for p in passed}
             left = [h for p in left for h in (2 * p, 2 * p + 1)]
             todo = np.array(sorted({e for p in left for e in (p, p + 1)} - passed), dtype=np.int64)
             checked += todo.size
             if checked > budget:
-                return False, checked
+                return False, checked - reused
             good = self._passing(q0, dq, todo / n, sweep, rel, n)
             passed.update(todo[good].tolist())
             left = [p for p in left if p not in passed or p + 1 not in passed]
-        return True, checked
+        return True, checked - reused
 
 
 def certified_checker(world, arms: tuple[int, ...], environment: bool = True,

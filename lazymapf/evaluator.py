@@ -49,7 +49,7 @@ from .result import Stats
 from .world import World
 
 if TYPE_CHECKING:
-    from .certified import SweptSampleCertifier
+    from .certified import FirstGrid, SweptSampleCertifier
     from .pairfilter import PairFilter
 
 DEFAULT_RESOLUTION = 0.05
@@ -240,7 +240,9 @@ class CertifiedMotions:
        certified (:meth:`~lazymapf.certified.SweptSampleCertifier.refined_free`;
        the pairs of one arm that share most of their chain, a wrist and its
        flange, checked apart, each with its own margin). A motion passing a few
-       mm from something costs samples only near that place.
+       mm from something costs samples only near that place. The samples step 1
+       passed (and, without split pairs, the one it stopped at) are not checked
+       again.
     4. Conservative advancement with Coal distances
        (:class:`~lazymapf.certified.CertifiedChecker`): the final word, where
        step 3 gives up (hulls touching at a sample, or past its budget).
@@ -276,26 +278,27 @@ class CertifiedMotions:
         likely free and step 3 goes before step 2 (the same answer either way: step 3
         certifies no motion with a sample in collision); otherwise step 2 rejects
         colliding motions first."""
-        ok, visited = self.swept.motion_free(q0, q1)
+        ok, visited, first = self.swept.first_try(q0, q1)
         if ok:
             return True, visited
         steps = (self._refined, self._sampled) if screened else (self._sampled, self._refined)
         for step in steps:
-            verdict, n = step(q0, q1)
+            verdict, n = step(q0, q1, first)
             visited += n
             if verdict is not None:
                 return verdict, visited
         ok, n = self.exact.motion_free(q0, q1)
         return ok, visited + n
 
-    def _sampled(self, q0: np.ndarray, q1: np.ndarray) -> tuple[bool | None, int]:
+    def _sampled(self, q0: np.ndarray, q1: np.ndarray, first: FirstGrid | None) -> tuple[bool | None, int]:
         """Step 2: False when a sample collides, None (undecided) otherwise."""
         ok, n = self.sampled.motion_free(q0, q1)
         return (None if ok else False), n
 
-    def _refined(self, q0: np.ndarray, q1: np.ndarray) -> tuple[bool | None, int]:
-        """Step 3: True when certified, None (undecided) otherwise."""
-        ok, n = self.swept.refined_free(q0, q1)
+    def _refined(self, q0: np.ndarray, q1: np.ndarray, first: FirstGrid | None) -> tuple[bool | None, int]:
+        """Step 3: True when certified, None (undecided) otherwise; step 1's samples are
+        not checked again (``first``)."""
+        ok, n = self.swept.refined_free(q0, q1, first=first)
         return (True if ok else None), n
 
 

@@ -354,3 +354,91 @@ def test_split_certifies_close_pairs_of_one_arm():
         whole += a
         split += b
     assert split > whole + 10
+
+
+def _first_grid_motions(kind: str, rng, count: int):
+    """Motions whose first inflated try fails: Panda arm among boxes (close pairs split) or
+    two facing Pandas (no split), with their sampled certifier."""
+    from lazymapf.certified import swept_certifier
+
+    robot = load_robot("panda")
+    out = []
+    while len(out) < count:
+        if kind == "arm":
+            world = World([(robot, se3([0, 0, 0]))], random_boxes(rng))
+            swept = swept_certifier(world, (0,), True)
+        else:
+            world = World([(robot, se3([0, 0, 0])), (robot, se3([0.5, 0, 0], [0, 0, np.pi]))])
+            swept = swept_certifier(world, (0, 1), False)
+        for _ in range(40):
+            if kind == "arm":
+                q0, q1 = robot.sample_uniform(rng), robot.sample_uniform(rng)
+                q1 = q0 + (q1 - q0) * 0.3 / np.abs(q1 - q0).max()
+            else:
+                a0, b0 = robot.sample_uniform(rng), robot.sample_uniform(rng)
+                d = rng.normal(size=14)
+                q0 = np.r_[a0, b0]
+                q1 = np.clip(q0 + 0.3 * d / np.abs(d).max(), np.r_[robot.lower, robot.lower],
+                             np.r_[robot.upper, robot.upper])
+            ok, _, first = swept.first_try(q0, q1)
+            if not ok:
+                out.append((swept, q0, q1, first))
+    return out[:count]
+
+
+@pytest.mark.parametrize("kind", ["arm", "pair"])
+def test_refinement_reuses_the_first_grid_with_the_same_verdict(kind):
+    """The refined certificate started from the first try's verdicts (its passed samples,
+    and without split pairs its touch) certifies exactly the motions it certifies from
+    scratch, checking fewer configurations; the evaluator's certificate goes that way."""
+    rng = np.random.default_rng(11 if kind == "arm" else 12)
+    certified = saved = 0
+    for swept, q0, q1, first in _first_grid_motions(kind, rng, 60):
+        assert swept.splits == (kind == "arm")
+        fresh, n_fresh = swept.refined_free(q0, q1)
+        reused, n_reused = swept.refined_free(q0, q1, first=first)
+        assert fresh == reused
+        assert n_reused == n_fresh - len(first.passed) - (not swept.splits)
+        certified += reused
+        saved += n_fresh - n_reused
+    assert 0 < certified < 60  # both verdicts exercised
+    assert saved > 0
+
+
+def test_first_grid_of_another_grid_or_motion_never_certifies():
+    """Verdicts of the first try are of its own motion and grid only: handed to the
+    refinement of another motion, or claimed for a coarser grid of this one, they are
+    refused, not trusted (trusted, they would certify a motion whose samples collide)."""
+    from lazymapf.certified import FirstGrid, swept_certifier
+
+    robot = load_robot("panda")
+    world = World([(robot, se3([0, 0, 0])), (robot, se3([0.5, 0, 0], [0, 0, np.pi]))])
+    swept = swept_certifier(world, (0, 1), False)
+    sampled = Evaluator(world, certified=False, cache=False)
+    rng = np.random.default_rng(5)
+    found = None
+    for _ in range(400):
+        (a0, a1), (b0, b1) = [(robot.sample_uniform(rng), robot.sample_uniform(rng)) for _ in "ab"]
+        if (sampled.pair_config_valid(0, a0, 1, b0) and sampled.pair_config_valid(0, a1, 1, b1)
+                and not sampled.arms_apart(0, a0, a1, 1, b0, b1)):
+            found = np.r_[a0, b0], np.r_[a1, b1]
+            break
+    assert found is not None, "no pair motion colliding only between its ends"
+    q0, q1 = found
+    ok, _, first = swept.first_try(q0, q1)
+    assert not ok
+    assert not swept.refined_free(q0, q1, first=first)[0]
+    # every sample of a coarser grid "passed": the refinement must not take it for this grid
+    coarse = first.n // 2
+    claim = FirstGrid(first.q0, first.q1, coarse, np.arange(coarse + 1), -1)
+    with pytest.raises(ValueError):
+        swept.refined_free(q0, q1, first=claim)
+    # this grid's verdicts, trusted blindly as all passed, would certify the colliding motion:
+    # the refinement believes what it is given, so what it is given must be of this motion
+    assert swept.refined_free(q0, q1, first=first._replace(passed=np.arange(first.n + 1),
+                                                           touched=-1))[0]
+    # the reversed motion, or another one, is another grid's samples
+    with pytest.raises(ValueError):
+        swept.refined_free(q1, q0, first=first)
+    with pytest.raises(ValueError):
+        swept.refined_free(q0, 0.5 * (q0 + q1), first=first)
