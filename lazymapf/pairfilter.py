@@ -42,12 +42,27 @@ from .certified import DEFAULT_MARGIN, bounding_sphere, conservative_object, dis
 
 DEFAULT_MAX_PARTS = 16  # the per-motion test on at most this many equal parts
 _TOL = 1e-9
-_FEW = 4  # up to this many configurations, Pinocchio one by one beats the batched pass
+_FEW = 8  # up to this many configurations, Pinocchio one by one beats the batched pass
 _CACHE_SIZE = 8192  # sphere centres kept per arm (configurations recur in searches)
+_MOTIONS_KEPT = 4096  # motion records kept per arm (with their inner ends: a few kB each)
 
 
 def _key(q: np.ndarray) -> bytes:
     return np.ascontiguousarray(q, dtype=np.float64).tobytes()
+
+
+class _Motion:
+    """One arm's straight motion, as the filter tests it against the other arms."""
+
+    __slots__ = ("ends", "parts", "q0", "q1", "sweep", "wait")
+
+    def __init__(self, q0: np.ndarray, q1: np.ndarray, ends: np.ndarray, sweep: np.ndarray,
+                 wait: bool):
+        self.q0, self.q1 = q0, q1
+        self.ends = ends  # (2, G, 3): the sphere centres at q0 and at q1
+        self.sweep = sweep  # (G,): how far each geometry's points can move
+        self.wait = wait
+        self.parts: dict[int, np.ndarray] = {}  # n -> centres at the inner ends of n parts
 
 
 class ArmSpheres:
@@ -56,7 +71,6 @@ class ArmSpheres:
     def __init__(self, world, i: int):
         model, geom, _ = world.checked_model((i,), False, geometry=conservative_object)
         self.model = model
-        self.data = model.createData()
         weights = displacement_weights(model, geom)  # raises for joints it cannot bound
         centers, radii, parents = [], [], []
         for obj in geom.geometryObjects:
@@ -72,7 +86,17 @@ class ArmSpheres:
         parents = [parents[g] for g in keep]
         self._joints = sorted(set(parents))
         self._slot = np.searchsorted(self._joints, parents)
+        # One frame per sphere centre on a copy of the model: Pinocchio places just those
+        # (forwardKinematics, then updateFramePlacement each), ~3x cheaper than reading the
+        # joints' placements back and moving the centres in numpy.
+        self._fmodel = pin.Model(model)
+        self._frames = [self._fmodel.addFrame(pin.Frame(f"sphere{g}", int(j), 0, pin.SE3(np.eye(3), c),
+                                                        pin.FrameType.OP_FRAME), False)
+                        for g, (j, c) in enumerate(zip(parents, self._local))]
+        self._fdata = self._fmodel.createData()
         self._cache: dict[bytes, np.ndarray] = {}
+        # Per motion (its ends' keys): both ends' centres, the sweep, inner ends by parts.
+        self._motions: dict[tuple[bytes, bytes], _Motion] = {}
         self._chain = _JointChain(model)
         self.reach_center, self.reach_radius = self._reach(parents)
 
@@ -97,7 +121,28 @@ class ArmSpheres:
 
     def centers(self, q: np.ndarray) -> np.ndarray:
         """Sphere centres (G, 3) in the world at configuration q."""
-        key = _key(q)
+        return self._cached(q, _key(q))
+
+    def motion(self, q0: np.ndarray, q1: np.ndarray) -> _Motion:
+        """The record of the straight motion q0 -> q1: its ends' centres and its sweep,
+        and its inner ends once asked for. An arm's motion is tested against every other
+        arm (each arm of a CBS node's paths, the fallback's motions against every resting
+        arm): the record is built once for all of them."""
+        k0, k1 = _key(q0), _key(q1)
+        rec = self._motions.get((k0, k1))
+        if rec is None:
+            if len(self._motions) >= _MOTIONS_KEPT:
+                self._motions.clear()
+            c0 = self._cached(q0, k0)
+            wait = k0 == k1
+            c1 = c0 if wait else self._cached(q1, k1)
+            # copies: the record outlives the caller's arrays, which it must not follow
+            q0, q1 = np.array(q0, dtype=float), np.array(q1, dtype=float)
+            sweep = np.zeros_like(self.radius) if wait else self.weights @ np.abs(q1 - q0)
+            rec = self._motions[k0, k1] = _Motion(q0, q1, np.stack((c0, c1)), sweep, wait)
+        return rec
+
+    def _cached(self, q: np.ndarray, key: bytes) -> np.ndarray:
         c = self._cache.get(key)
         if c is None:
             c = self._place(q)
@@ -108,10 +153,19 @@ class ArmSpheres:
 
     def split_centers(self, q0: np.ndarray, q1: np.ndarray, n: int) -> np.ndarray:
         """Sphere centres (n - 1, G, 3) at the inner ends of n equal parts of q0 -> q1."""
-        if _key(q0) == _key(q1):  # a wait: every inner end is q0
-            return np.broadcast_to(self.centers(q0), (n - 1, *self.radius.shape, 3))
-        q0, q1 = np.asarray(q0, dtype=float), np.asarray(q1, dtype=float)
-        return self.centers_many(q0 + _parts(n) * (q1 - q0))
+        return self.inner(self.motion(q0, q1), n)
+
+    def inner(self, rec: _Motion, n: int) -> np.ndarray:
+        """Sphere centres (n - 1, G, 3) at the inner ends of n equal parts of the motion
+        ``rec`` (kept with the motion: other arms ask for the same parts)."""
+        c = rec.parts.get(n)
+        if c is None:
+            if rec.wait:  # every inner end is the motion's one configuration
+                c = np.broadcast_to(rec.ends[0], (n - 1, *self.radius.shape, 3))
+            else:
+                c = self.centers_many(rec.q0 + _parts(n) * (rec.q1 - rec.q0))
+            rec.parts[n] = c
+        return c
 
     def centers_many(self, Q: np.ndarray) -> np.ndarray:
         """Sphere centres (n, G, 3) at the configurations Q (n, nq), through the cache of
@@ -135,11 +189,10 @@ class ArmSpheres:
         return np.array(found)
 
     def _place(self, q: np.ndarray) -> np.ndarray:
-        pin.forwardKinematics(self.model, self.data, np.asarray(q, dtype=float))
-        oMi = self.data.oMi
-        # Indexing oMi is several times faster than iterating over it.
-        H = np.array([oMi[j].homogeneous for j in self._joints])[self._slot]
-        return np.einsum("gij,gj->gi", H[:, :3, :3], self._local) + H[:, :3, 3]
+        model, data = self._fmodel, self._fdata
+        pin.forwardKinematics(model, data, np.asarray(q, dtype=float))
+        place = pin.updateFramePlacement
+        return np.array([place(model, data, f).translation for f in self._frames]).reshape(-1, 3)
 
     def place_many(self, Q: np.ndarray) -> np.ndarray:
         """Sphere centres (n, G, 3) at the configurations Q (n, nq)."""
@@ -305,31 +358,33 @@ class PairFilter:
             i, qi0, qi1, k, qk0, qk1 = k, qk0, qk1, i, qi0, qi1
         a, b = self.arms[i], self.arms[k]
         rsum = self._rsum[i, k]
-        # both ends in one pass (an arm that waits has the same centres at both)
-        d0, d1 = _gaps(np.stack((a.centers(qi0), a.centers(qi1))),
-                       np.stack((b.centers(qk0), b.centers(qk1))), rsum)
-        sweep = a.sweep(qi0, qi1)[:, None] + b.sweep(qk0, qk1)[None, :]
+        ma, mb = a.motion(qi0, qi1), b.motion(qk0, qk1)
+        d0, d1 = _gaps(ma.ends, mb.ends, rsum)  # both ends in one pass
+        sweep = ma.sweep[:, None] + mb.sweep[None, :]
         slack = 2.0 * self.margin + _TOL
-        fail = d0 + d1 <= sweep + slack
-        if not fail.any():
+        # (the ndarray methods any/all/clip go through Python wrappers: ufuncs and
+        # count_nonzero here, a few microseconds a call on the scan's many calls)
+        gi, gk = (d0 + d1 <= sweep + slack).nonzero()
+        if not gi.size:
             return True
-        gi, gk = np.nonzero(fail)
-        lo = np.minimum(d0[gi, gk], d1[gi, gk])
-        if (lo <= self.margin).any():
+        d0, d1, sweep = d0[gi, gk], d1[gi, gk], sweep[gi, gk]
+        lo = np.minimum(d0, d1)
+        if np.count_nonzero(lo <= self.margin):
             return False  # spheres already touch at an end: subdividing cannot help
         # parts short enough that a pair about as far apart as at its ends passes
-        need = float((sweep[gi, gk] / (2.0 * lo - slack).clip(min=_TOL)).max())
+        need = float((sweep / np.maximum(2.0 * lo - slack, _TOL)).max())
         n = 2 ** max(1, int(np.ceil(np.log2(max(need, 1.0)))))
         if n > self.max_parts:
             return False
-        return self._subdivided(a, b, qi0, qi1, qk0, qk1, n, gi, gk, d0, d1, sweep, rsum)
+        return self._subdivided(a, b, ma, mb, n, gi, gk, d0, d1, sweep, rsum)
 
-    def _subdivided(self, a: ArmSpheres, b: ArmSpheres, qi0, qi1, qk0, qk1, n: int,
+    def _subdivided(self, a: ArmSpheres, b: ArmSpheres, ma: _Motion, mb: _Motion, n: int,
                     gi, gk, d0, d1, sweep, rsum) -> bool:
-        """The test on each of n equal parts of the motion, for the pairs (gi, gk) that failed it whole."""
-        ci = a.split_centers(qi0, qi1, n)[:, gi]
-        ck = b.split_centers(qk0, qk1, n)[:, gk]
-        diff = ci - ck
-        mid = np.sqrt(np.einsum("tpj,tpj->tp", diff, diff)) - rsum[gi, gk]
-        D = np.vstack([d0[gi, gk], mid, d1[gi, gk]])  # (n + 1, pairs): gaps at the part ends
-        return bool((D[:-1] + D[1:] > sweep[gi, gk] / n + 2.0 * self.margin + _TOL).all())
+        """The test on each of n equal parts of the motion, for the pairs (gi, gk) that
+        failed it whole (their gaps ``d0``, ``d1`` at the ends and their ``sweep``)."""
+        diff = a.inner(ma, n)[:, gi] - b.inner(mb, n)[:, gk]
+        D = np.empty((n + 1, gi.size))  # gaps at the part ends
+        D[0], D[n] = d0, d1
+        D[1:n] = np.sqrt(np.einsum("tpj,tpj->tp", diff, diff)) - rsum[gi, gk]
+        ok = D[:-1] + D[1:] > sweep / n + 2.0 * self.margin + _TOL
+        return np.count_nonzero(ok) == ok.size

@@ -224,8 +224,10 @@ def test_kept_centres_keep_the_filter_sound(panda):
     against both other arms, in both argument orders, some of them waits; whenever it
     answers apart, their spheres placed by Pinocchio at 65 points of the motions keep
     more than the margin apart, swings whose middle only touches are never called
-    apart, and every kept centre is Pinocchio's for its key. Fails with the inner ends
-    of a moving arm taken as those of a wait (its start's centres)."""
+    apart, and every kept centre and motion record (ends, sweep, inner ends) is
+    Pinocchio's for its key, also after the callers changed their arrays in place. Fails
+    with the inner ends of a moving arm taken as those of a wait (its start's centres),
+    or with a record that keeps the caller's arrays instead of copies."""
     rng = np.random.default_rng(31)
     world = World([(panda, se3([0, 0, 0])), (panda, se3([0.55, 0.05, 0], [0, 0, np.pi])),
                    (panda, se3([0.25, 0.5, 0], [0, 0, -np.pi / 2]))])
@@ -243,6 +245,9 @@ def test_kept_centres_keep_the_filter_sound(panda):
                 worst = min(_sphere_gap(kept, i, *moves[i], k, *moves[k], t)
                             for t in np.linspace(0.0, 1.0, 65))
                 assert worst > kept.margin, f"arms {i}, {k} called apart with spheres {worst:.4f} m apart"
+        for q0, q1 in moves:  # callers may reuse their arrays: what the filter keeps must not follow
+            q0 += 0.01
+            q1 -= 0.01
     # Swings of one arm's first joint across the other arm 1.1 m away, which waits
     # reaching towards it: the ends are apart and the middle is not, so only the
     # inner ends can tell; each is asked twice, in both orders (kept centres then).
@@ -260,5 +265,13 @@ def test_kept_centres_keep_the_filter_sound(panda):
         for key, c in arm._cache.items():
             np.testing.assert_allclose(c, arm._place(np.frombuffer(key)), atol=1e-12)
             record += 1
+        for (k0, k1), rec in arm._motions.items():
+            q0, q1 = np.frombuffer(k0), np.frombuffer(k1)
+            assert rec.q0.tobytes() == k0 and rec.q1.tobytes() == k1
+            np.testing.assert_allclose(rec.ends, [arm._place(q0), arm._place(q1)], atol=1e-12)
+            np.testing.assert_allclose(rec.sweep, arm.weights @ np.abs(q1 - q0), atol=1e-12)
+            for n, c in rec.parts.items():
+                inner = [arm._place(q0 + (j / n) * (q1 - q0)) for j in range(1, n)]
+                np.testing.assert_allclose(c, inner, atol=1e-12)
     print(f"apart {answers[True]}, not proved {answers[False]}, {record} centres kept")
     assert answers[True] > 50 and answers[False] > 50  # both answers, often
