@@ -28,15 +28,22 @@ steps instead:
    edge of them (10-20x LEA*'s evaluations on the same query). A* still
    expands about twice the vertices LEA* checks motions out of, so it
    reaches the bound sooner: with it, CBS and CBLS may answer one query on
-   different graphs (``suspect_after=None`` keeps them equal). The default
-   covers 39 of the 54 root searches the roadmap connects on the hard scenes
-   (screened, as deferred certification searches: median 20 vertices, 90 %
-   at most 104; see benchmarks/README.md, issue 15): those are answered
-   exactly as without the fallback, the rest get RRT-Connect's help after a
-   bounded effort (about 0.1 s of screened search) instead of spending the
-   time limit. 150 would cover 51 of them, but among other arms the fallback's
-   path clear of them (step 4) is what lets CBS finish quickly (hard-3xmixed
-   q01: solved at 50 in 2-3 s, a timeout at 150 in one of two runs).
+   different graphs (``suspect_after=None`` keeps them equal). With the
+   roadmap heuristic (the default) root searches need few vertices: of the
+   124 first root searches on the hard scenes and the held-out 1-3 arm scenes
+   (screened, as deferred certification searches; see benchmarks/README.md,
+   issue 15, session 8), one exhausts its graph, 117 finish within 50
+   (median 5, 115 within 25), one needs 90 and five 109-581. Those within
+   the budget are answered exactly as without the fallback, the rest get
+   RRT-Connect's help after a bounded effort instead of spending the time
+   limit. 25 and 100 solve the same problems in about the same time and cost,
+   but 25 sends arms that need 43-50 vertices to the fallback (hard-5xmixed
+   q02: 9 % dearer), and above 50 the fallback's path, clear of the arms
+   among which it runs (step 4), is missed where it lets CBS finish at once
+   (a shelf iiwa14 that needs 90 vertices: 30 CT nodes at 100, 1 at 50),
+   while letting the slow searches run on (budget 1000) costs time
+   (hard-1xxarm7 q05: 1.8 s instead of 1.2 s) for roadmap paths that are no
+   cheaper on the whole after shortcutting (-3 % to +21 %).
    A search that stops short is followed by a test for a **wall**
    (:mod:`lazymapf.walls`): a joint value between the start's and the goal's
    at which a link always meets an obstacle, whatever the other joints do
