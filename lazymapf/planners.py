@@ -24,7 +24,7 @@ from .evaluator import Evaluator
 from .multi.cbs import ConflictBasedSearch, ExternalConflicts
 from .problem import Outcome, Planner, PlannerError, Problem
 from .result import SearchResult
-from .roadmap.graph import QueryGraph, Roadmap
+from .roadmap.graph import QueryGraph, Roadmap, prepare_heuristic
 from .search import astar, lazysp, leastar
 from .settings import SearchSettings
 
@@ -42,9 +42,13 @@ class SingleArmPlanner(Planner):
     max_arms = 1
     search: ClassVar[Callable[..., SearchResult]]
 
+    def _setup(self, problem: Problem, evaluator: Evaluator, settings: SearchSettings) -> None:
+        prepare_heuristic(self.roadmaps, settings.heuristic)
+
     def _solve(self, problem: Problem, evaluator: Evaluator, settings: SearchSettings,
                deadline: float) -> Outcome:
-        graph = QueryGraph(self.roadmaps[0], [problem.starts[0], problem.goals[0]])
+        graph = QueryGraph(self.roadmaps[0], [problem.starts[0], problem.goals[0]],
+                           heuristic=settings.heuristic)
         out = solve_root(graph, evaluator, 0, type(self).search, eps=settings.eps,
                          deadline=deadline, seed=settings.seed,
                          completion=Completion.from_settings(settings))

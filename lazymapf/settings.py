@@ -13,7 +13,7 @@ Hierarchy::
     PlannerSettings           time_limit, seed, resolution, certified, shortcut,
                               shortcut_share, shortcut_search_ratio, velocity_scale,
                               acceleration_scale (every planner)
-    +-- SearchSettings        + eps, n, fallback, fallback_after, deferred_certification,
+    +-- SearchSettings        + eps, heuristic, n, fallback, fallback_after, deferred_certification,
     |                           screen_factor
     |                           (roadmap searches: leastar, astar, lazysp)
     |   +-- CBSSettings       + focal_w, wait_cost, max_ct_nodes,  (cbs, cbls)
@@ -33,6 +33,7 @@ from typing import Any
 from . import limits
 from .completion import DEFAULT_SUSPECT_AFTER, FALLBACKS, fallback_method
 from .evaluator import DEFAULT_RESOLUTION
+from .roadmap.graph import DEFAULT_HEURISTIC, HEURISTICS
 from .roadmap.params import DEFAULT_N
 
 DEFAULT_TIME_LIMIT = 15.0
@@ -207,8 +208,11 @@ class PlannerSettings:
 class SearchSettings(PlannerSettings):
     """Roadmap searches (A*, LazySP, LEA*): heuristic inflation and roadmap size.
 
-    ``eps``: the heuristic is ``eps`` times the L1 distance to the goal (1:
-    optimal on the graph); ``n``: roadmap vertices per robot (the facade loads
+    ``eps``: the heuristic is ``eps`` times a lower bound on the way to the goal
+    (1: optimal on the graph); ``heuristic``: that bound, ``roadmap`` (the
+    shortest path to the goal on the query graph with every edge taken as free,
+    never below the L1 distance: :meth:`lazymapf.roadmap.graph.QueryGraph.heuristic`)
+    or ``l1`` (the L1 distance, as in the paper); ``n``: roadmap vertices per robot (the facade loads
     or builds that roadmap; a planner given its roadmaps directly ignores it);
     ``fallback``: the completion fallback of :mod:`lazymapf.completion`;
     ``fallback_after``: vertices an arm's first search may expand before that
@@ -227,6 +231,11 @@ class SearchSettings(PlannerSettings):
 
     eps: float = setting(1.0, within(1, limits.MAX_EPS),
                          "heuristic inflation (>= 1; 1 is optimal on the roadmap)")
+    heuristic: str = setting(DEFAULT_HEURISTIC, one_of(HEURISTICS),
+                             "the searches' lower bound on the way to the goal: roadmap (the "
+                             "shortest path on the roadmap with every edge free, at least the "
+                             "L1 distance) or l1 (the L1 distance, the paper's)",
+                             choices=HEURISTICS)
     n: int = setting(DEFAULT_N, integer(1, limits.MAX_VERTICES), "roadmap vertices per robot")
     fallback: str = setting("rrtconnect", fallback_method,
                             "how an arm's query graph grows when its roadmap does not connect "

@@ -298,10 +298,75 @@ def test_query_graph_attaches_without_touching_roadmap(robot, roadmap):
         assert getattr(roadmap, k).tobytes() == a.tobytes(), k
 
 
+def _reference_distances(graph: QueryGraph, goal: int, without: int | None = None) -> np.ndarray:
+    """Dijkstra over the query graph's own adjacency (every vertex's neighbours),
+    optionally without one vertex."""
+    from scipy.sparse import coo_matrix
+    from scipy.sparse.csgraph import dijkstra
+    rows, cols, vals = [], [], []
+    for u in range(graph.num_vertices):
+        ids, lens = graph.neighbors(u)
+        keep = (ids != without) if u != without else np.zeros(len(ids), bool)
+        rows += [u] * int(keep.sum())
+        cols += ids[keep].tolist()
+        vals += lens[keep].tolist()
+    m = coo_matrix((vals, (rows, cols)), shape=(graph.num_vertices,) * 2).tocsr()
+    d = dijkstra(m, directed=True, indices=goal)
+    if without is not None:
+        d[without] = np.inf
+    return d
+
+
+def test_lazy_distances_are_the_query_graphs_shortest_paths(robot, roadmap):
+    """The roadmap heuristic: exact shortest paths on the query graph (extra vertices
+    included, also where they shorten the roadmap's own ways); around the start, the
+    documented bound: admissible, never below L1, and consistent on every edge."""
+    rng = np.random.default_rng(4)
+    lo, hi = robot.lower, robot.upper
+    qg = QueryGraph(roadmap, [rng.uniform(lo, hi), rng.uniform(lo, hi)])
+    n = roadmap.num_vertices
+    before = qg.lazy_distances(qg.goal)
+    np.testing.assert_allclose(before, _reference_distances(qg, qg.goal), rtol=1e-12)
+    # A straight chain between the two roadmap vertices farthest apart on the roadmap:
+    # shorter than the roadmap's way between them, so it shortens roadmap vertices' ways.
+    far = int(np.argmax(np.where(np.isfinite(before[:n]), before[:n], -1)))
+    near = int(np.argmin(before[:n]))
+    a, b = roadmap.vertices[far], roadmap.vertices[near]
+    chain = a + np.linspace(0, 1, 12)[1:-1, None] * (b - a)
+    links = [(far, -1)] + [(-k - 1, -k - 2) for k in range(len(chain) - 1)] + [(-len(chain), near)]
+    qg.augment(chain, links)
+    after = qg.lazy_distances(qg.goal)
+    ref = _reference_distances(qg, qg.goal)
+    np.testing.assert_allclose(after, ref, rtol=1e-12)
+    assert (after[:n] < before[:n] - 1e-9).any()
+    without = _reference_distances(qg, qg.goal, without=qg.start)
+    np.testing.assert_allclose(qg.lazy_distances(qg.goal, without=qg.start), without, rtol=1e-12)
+    # The bound: exact without the start, and through it L1 to the start plus its distance.
+    bound = qg.lazy_bound(qg.goal)
+    l1_start = np.abs(qg.all_configs - qg.config(qg.start)).sum(axis=1)
+    expected = np.minimum(without, l1_start + ref[qg.start])
+    expected[qg.start] = ref[qg.start]
+    np.testing.assert_allclose(bound, expected, rtol=1e-12)
+    assert np.all(bound <= ref + 1e-9)
+    h = qg.heuristic(qg.goal)
+    l1 = np.abs(qg.all_configs - qg.config(qg.goal)).sum(axis=1)
+    reach = np.isfinite(ref)
+    assert np.all(np.asarray(h) >= l1 - 1e-12)
+    assert np.all(np.asarray(h)[reach] <= np.maximum(ref, l1)[reach] + 1e-9)
+    for u in range(qg.num_vertices):
+        ids, lens = qg.neighbors(u)
+        assert all(h[u] <= w + h[v] + 1e-9 for v, w in zip(ids.tolist(), lens.tolist()))
+    plain = QueryGraph(roadmap, [qg.config(qg.start), qg.config(qg.goal)], heuristic="l1")
+    assert plain.heuristic(plain.goal) == pytest.approx(
+        np.abs(plain.all_configs - plain.config(plain.goal)).sum(axis=1).tolist(), rel=1e-12)
+    with pytest.raises(ValueError, match="heuristic"):
+        QueryGraph(roadmap, [qg.config(qg.start), qg.config(qg.goal)], heuristic="euclid")
+
+
 def test_query_graph_fallback_and_vertex_queries(robot, roadmap):
     before = snapshot(roadmap)
     q = _free_config(robot, np.random.default_rng(6))
-    qg = QueryGraph(roadmap, [q, roadmap.vertices[3]], radius=1e-3, k_fallback=5)
+    qg = QueryGraph(roadmap, [q, roadmap.vertices[3]], radius=1e-3, k_fallback=5, heuristic="l1")
     ids, _ = qg.neighbors(qg.start)
     d = np.abs(roadmap.vertices - q).sum(axis=1)
     assert set(ids.tolist()) == set(np.argsort(d)[:5].tolist())

@@ -26,11 +26,11 @@ def tabletop(request, tmp_path_factory):
     return roadmap, scenes
 
 
-def plan(name, roadmap, scene, eps=1.0, certified=False):
+def plan(name, roadmap, scene, eps=1.0, certified=False, heuristic="roadmap"):
     ev = Evaluator(scene.world, certified=certified)
     # The searches are compared on the roadmap: the completion fallback only after a
     # proof, since A* reaches its vertex budget (fallback_after) before LEA* does.
-    settings = SearchSettings(eps=eps, fallback_after=None)
+    settings = SearchSettings(eps=eps, fallback_after=None, heuristic=heuristic)
     return make_planner(name, [roadmap]).plan(scene.problem, ev, settings), ev
 
 
@@ -63,6 +63,26 @@ def test_leastar_evaluates_a_subset_of_astar(tabletop, eps):
             assert lea <= ast
         assert len(lea) <= len(ast)
         assert b.stats.edge_evaluations == len(lea) and a.stats.edge_evaluations == len(ast)
+
+
+def test_roadmap_heuristic_keeps_the_optimum_and_evaluates_less(tabletop):
+    """The lazy roadmap distance is admissible and consistent: every search finds the
+    optimum the L1 heuristic finds, and, better informed, A* and LEA* evaluate no
+    more motions on any query (fewer in all)."""
+    roadmap, scenes = tabletop
+    totals = {"roadmap": 0, "l1": 0}
+    for scene in scenes:
+        for name in ("astar", "leastar", "lazysp"):
+            runs = {h: plan(name, roadmap, scene, heuristic=h)[0] for h in ("roadmap", "l1")}
+            assert runs["roadmap"].status == runs["l1"].status
+            if runs["l1"].solved:
+                assert runs["roadmap"].cost == pytest.approx(runs["l1"].cost, rel=1e-9)
+            if name != "lazysp":
+                assert runs["roadmap"].stats.edge_evaluations <= runs["l1"].stats.edge_evaluations
+            if name == "leastar":
+                for h, r in runs.items():
+                    totals[h] += r.stats.edge_evaluations
+    assert totals["roadmap"] < totals["l1"]
 
 
 def test_certified_paths_pass_the_dense_urdf_recheck(tabletop):

@@ -82,7 +82,7 @@ from ..evaluator import Evaluator
 from ..metric import path_length
 from ..problem import Outcome, Planner, Problem
 from ..result import SearchResult, Stats, Status
-from ..roadmap.graph import QueryGraph, Roadmap
+from ..roadmap.graph import QueryGraph, Roadmap, prepare_heuristic
 from ..search.protocol import valid_until
 from ..search.spacetime import FOREVER, ConstraintSet
 from ..settings import HIGH_LEVELS, CBSSettings
@@ -175,13 +175,14 @@ class ConflictBasedSearch(Planner):
 
     def _setup(self, problem: Problem, evaluator: Evaluator, settings: CBSSettings) -> None:
         evaluator.prepare(pairs=True)
+        prepare_heuristic(self.roadmaps, settings.heuristic)
 
     def _solve(self, problem: Problem, evaluator: Evaluator, settings: CBSSettings,
                deadline: float) -> Outcome:
         stats = Stats()
         focal_w = settings.focal_w
         wait_cost = settings.wait_cost
-        graphs = [QueryGraph(rm, [s, g]) for rm, s, g in
+        graphs = [QueryGraph(rm, [s, g], heuristic=settings.heuristic) for rm, s, g in
                   zip(self.roadmaps, problem.starts, problem.goals)]
         def around(i: int, v: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
             ids, lens = graphs[i].neighbors(v)
