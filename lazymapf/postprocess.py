@@ -6,8 +6,8 @@ facade, in this order:
 1. **shortcutting** (:mod:`lazymapf.shortcut`; the ``shortcut`` setting,
    on by default; off returns the planner's raw path, as the paper reports
    it) under the evaluator that planned, within :func:`shortcut_budget`
-   after the planning time: no more than the planning took
-   (``shortcut_search_ratio``, default 1) and no more than ``shortcut_share``
+   after the planning time: no more than twice what the planning took
+   (``shortcut_search_ratio``, default 2) and no more than ``shortcut_share``
    of the time limit (default 0.25: 3.75 s of the default 15 s), stopping
    sooner when it stops improving.
    The biggest cuts come first, so a short bound costs little length; but
@@ -40,8 +40,9 @@ __all__ = ["finish_plan", "shortcut_budget"]
 def shortcut_budget(settings: PlannerSettings, planning_s: float) -> float:
     """Seconds shortcutting may take after a plan that took ``planning_s`` to find.
 
-    No floor: a plan found in 0.1 s gets 0.1 s (the biggest cuts come first;
-    benchmarks/README.md, issue 16, has what that reaches on the work cells).
+    No floor: a plan found in 0.1 s gets 0.2 s at the default ratio (the biggest
+    cuts come first; benchmarks/README.md, issue 16, has what that reaches on the
+    work cells, and issue 18, session 8, why the ratio is 2).
     """
     return min(settings.shortcut_share * settings.time_limit,
                settings.shortcut_search_ratio * planning_s)

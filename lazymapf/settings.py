@@ -173,7 +173,7 @@ class PlannerSettings:
     shortcut_share: float = setting(0.25, fraction,
                                     "share of time_limit that shortcutting may take, in (0, 1]")
     shortcut_search_ratio: float = setting(
-        1.0, within(0, 1000, open_lo=True),
+        2.0, within(0, 1000, open_lo=True),
         "shortcutting may take at most this many times the planning time")
     velocity_scale: float = setting(1.0, fraction, "factor in (0, 1] on the joint velocity limits")
     acceleration_scale: float = setting(1.0, fraction,

@@ -249,11 +249,11 @@ def test_shortcut_budget_is_the_smaller_bound():
     from lazymapf.settings import PlannerSettings
 
     s = PlannerSettings(time_limit=10.0, shortcut_share=0.25)
-    assert s.shortcut_search_ratio == 1.0
-    assert shortcut_budget(s, 0.8) == pytest.approx(0.8)  # as long as the search took
+    assert s.shortcut_search_ratio == 2.0
+    assert shortcut_budget(s, 0.8) == pytest.approx(1.6)  # twice as long as the search took
     assert shortcut_budget(s, 7.0) == pytest.approx(2.5)  # the share of the limit
-    assert shortcut_budget(s, 0.1) == pytest.approx(0.1)  # no floor: a fast search, a short bound
-    assert shortcut_budget(s.replace(shortcut_search_ratio=2.0), 0.8) == pytest.approx(1.6)
+    assert shortcut_budget(s, 0.1) == pytest.approx(0.2)  # no floor: a fast search, a short bound
+    assert shortcut_budget(s.replace(shortcut_search_ratio=1.0), 0.8) == pytest.approx(0.8)
     assert shortcut_budget(s.replace(shortcut_search_ratio=1000.0), 0.01) == pytest.approx(2.5)
     with pytest.raises(Exception):
         PlannerSettings(shortcut_search_ratio=0.0)
