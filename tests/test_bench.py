@@ -255,6 +255,7 @@ def test_resume_keeps_certified_runs_apart(certified_run, tmp_path):
     ("certified", "true", "list of booleans"),
     ("certified", "[1, 0]", "list of booleans"),
     ("recheck", "1", "true or false"),
+    ("heuristic", "'euclid'", "roadmap, l1"),
 ])
 def test_bad_certified_fields(tmp_path, field, value, needle):
     path = tmp_path / "s.toml"
@@ -262,6 +263,17 @@ def test_bad_certified_fields(tmp_path, field, value, needle):
                     f"[[scenes]]\nglob = '*.toml'\n")
     with pytest.raises(SuiteError, match=needle):
         load_suite(path)
+
+
+def test_suite_heuristic_reaches_the_roadmap_planners(suite_file, tmp_path):
+    from lazymapf.bench.runner import expand_runs, materialise_scenes, run_settings
+    assert load_suite(suite_file).heuristic == "roadmap"  # what `lazymapf plan` does
+    path = tmp_path / "paper.toml"
+    path.write_text(suite_file.read_text().replace("time_limit = 20.0",
+                                                   "time_limit = 20.0\nheuristic = 'l1'"))
+    suite = load_suite(path)
+    runs = expand_runs(suite, materialise_scenes(suite, tmp_path / "out"))
+    assert runs and all(run_settings(r)["heuristic"] == "l1" for r in runs)
 
 
 def test_scene_entry_overrides(tmp_path):

@@ -42,6 +42,7 @@ from ..roadmap import RoadmapParams, cache_path, get_roadmap
 from ..scene import Scene, SceneError, load_scene, parse_scene
 from ..scenegen import generate, write_scenes
 from ..session import Session
+from ..settings import SearchSettings
 from ..validate import dense_contacts
 from .suite import SceneSpec, Suite, SuiteError
 
@@ -85,6 +86,7 @@ class Run:
     path: str
     certified: bool = False
     recheck: bool = False
+    heuristic: str = SearchSettings.heuristic  # the roadmap planners' default
 
     def key(self) -> tuple[str, ...]:
         return run_key({"planner": self.planner, "scene": self.scene, "query": self.query,
@@ -183,7 +185,7 @@ def expand_runs(suite: Suite, cases: list[Case]) -> list[Run]:
             common = {"planner": planner, "scene": c.scene, "query": c.query,
                       "robots": c.robots, "arms": c.arms, "time_limit": suite.time_limit,
                       "resolution": suite.resolution, "path": str(c.path),
-                      "recheck": suite.recheck}
+                      "recheck": suite.recheck, "heuristic": suite.heuristic}
             for cert in suite.certified:
                 if needs_roadmap(planner):
                     runs += [Run(n=n, eps=e, seed=of(c, "seeds")[0], certified=cert, **common)
@@ -202,7 +204,7 @@ def run_settings(run: Run) -> dict:
     out = {"time_limit": run.time_limit, "seed": run.seed, "resolution": run.resolution,
            "certified": run.certified, "shortcut": False}
     if needs_roadmap(run.planner):
-        out.update(n=run.n, eps=run.eps)
+        out.update(n=run.n, eps=run.eps, heuristic=run.heuristic)
     return out
 
 

@@ -10,6 +10,7 @@ seeds = [0, 1, 2]         # for randomized planners; deterministic ones run once
 time_limit = 15.0
 resolution = 0.05
 certified = [false, true] # motion checks: sampled (false) and/or certified (a sweep axis; default true)
+heuristic = "l1"          # roadmap planners' heuristic: roadmap (default) or l1 (the paper's)
 recheck = true            # re-check solved plans densely (lazymapf.validate)
 
 [[scenes]]                # scene files, relative to the suite file
@@ -37,12 +38,13 @@ from typing import Any
 
 from ..files import read_toml
 from ..planners import planner_names
+from ..roadmap.graph import HEURISTICS
 from ..scenegen import KINDS
 from ..settings import PlannerSettings, SearchSettings
 
 GENERATORS = KINDS
 _SUITE_KEYS = {"name", "planners", "n", "eps", "seeds", "time_limit", "resolution", "certified",
-               "recheck"}
+               "recheck", "heuristic"}
 # Sweep lists a [[scenes]] entry may override for its own scenes.
 _ENTRY_KEYS = {"planners", "n", "eps", "seeds"}
 _GEN_KEYS = {"generate", "name", "robot", "boxes", "arms", "queries", "seed", "spacing"}
@@ -52,7 +54,8 @@ _DEFAULTS: dict[str, Any] = {"n": [SearchSettings().n], "eps": [SearchSettings()
                              "seeds": [PlannerSettings().seed],
                              "time_limit": PlannerSettings().time_limit,
                              "resolution": PlannerSettings().resolution,
-                             "certified": [PlannerSettings().certified], "recheck": False}
+                             "certified": [PlannerSettings().certified], "recheck": False,
+                             "heuristic": SearchSettings().heuristic}
 
 
 class SuiteError(ValueError):
@@ -104,6 +107,7 @@ class Suite:
     base_dir: Path = field(default_factory=Path.cwd)
     certified: list[bool] = field(default_factory=lambda: list(_DEFAULTS["certified"]))
     recheck: bool = False
+    heuristic: str = _DEFAULTS["heuristic"]
 
 
 def _int_list(v: Any, where: str, minimum: int) -> list[int]:
@@ -234,6 +238,9 @@ def parse_suite(data: dict, base_dir: Path, quick: bool = False) -> Suite:
     certified = _bool_list(cfg["certified"], f"{where} .certified")
     if not isinstance(cfg["recheck"], bool):
         raise SuiteError(f"{where} .recheck: expected true or false, got {cfg['recheck']!r}")
+    if cfg["heuristic"] not in HEURISTICS:
+        raise SuiteError(f"{where} .heuristic: expected one of {', '.join(HEURISTICS)}, "
+                         f"got {cfg['heuristic']!r}")
     if not isinstance(scenes_raw, list) or not scenes_raw:
         raise SuiteError("[[scenes]]: a suite needs at least one [[scenes]] entry")
     return Suite(name=name, planners=planners,
@@ -242,7 +249,7 @@ def parse_suite(data: dict, base_dir: Path, quick: bool = False) -> Suite:
                  time_limit=_positive(cfg["time_limit"], f"{where} .time_limit"),
                  resolution=_positive(cfg["resolution"], f"{where} .resolution"),
                  scenes=[_scene_spec(e, k) for k, e in enumerate(scenes_raw)], base_dir=base_dir,
-                 certified=certified, recheck=cfg["recheck"])
+                 certified=certified, recheck=cfg["recheck"], heuristic=cfg["heuristic"])
 
 
 def load_suite(path: str | Path, quick: bool = False) -> Suite:
