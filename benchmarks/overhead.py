@@ -22,11 +22,15 @@ wrapping costs little); run it on another tree with ``PYTHONPATH=TREE``, e.g.
 alternating with the tree of an older commit, to compare:
 
     nice -n 5 .venv/bin/python benchmarks/overhead.py --runs 3
+
+``--cells 20`` plans all twenty 3-Panda cells (the CBLS median of issue 18's
+target), ``--profile OUT`` writes a cProfile of every run (``pstats``).
 """
 
 from __future__ import annotations
 
 import argparse
+import cProfile
 import functools
 import importlib
 import statistics
@@ -79,7 +83,8 @@ class Parts:
         setattr(owner, name, timed)
 
 
-def plan_once(parts: Parts, scene, planner: str, n: int, eps: float) -> tuple[float, float]:
+def plan_once(parts: Parts, scene, planner: str, n: int, eps: float,
+              profiler: cProfile.Profile | None = None) -> tuple[float, float]:
     s = Session(scene)
     overrides = {"n": n, "eps": eps, "certified": True, "shortcut": False,
                  "deferred_certification": True}
@@ -89,7 +94,11 @@ def plan_once(parts: Parts, scene, planner: str, n: int, eps: float) -> tuple[fl
     ev.prepare(pairs=s.problem.num_arms > 1, certificates=True)
     parts.evaluator = ev
     before = ev.stats()
+    if profiler:
+        profiler.enable()
     plan = pl.plan(s.problem, ev, settings)
+    if profiler:
+        profiler.disable()
     parts.evaluator = None
     if not plan.solved:
         raise RuntimeError(f"{planner} did not solve {scene}")
@@ -101,9 +110,12 @@ def main() -> None:
     ap.add_argument("--n", type=int, default=10000)
     ap.add_argument("--runs", type=int, default=3, help="runs per query")
     ap.add_argument("--planners", nargs="*", default=["leastar", "lazysp", "cbls"])
+    ap.add_argument("--cells", type=int, default=5, help="3-Panda work cells q00.. for CBLS")
+    ap.add_argument("--profile", metavar="OUT", help="write a cProfile of the runs here")
     args = ap.parse_args()
+    profiler = cProfile.Profile() if args.profile else None
     singles = generate("tabletop", "panda", 3, 208, boxes=8)
-    cells = sorted((HERE / "scenes/workcell-3xpanda-b4-s303").glob("scene_q0[0-4].toml"))
+    cells = sorted((HERE / "scenes/workcell-3xpanda-b4-s303").glob("scene_q*.toml"))[:args.cells]
     import lazymapf
     print(f"tree: {Path(lazymapf.__file__).parent.parent}", file=sys.stderr)
     for planner in args.planners:
@@ -113,7 +125,8 @@ def main() -> None:
         scenes = cells if planner == "cbls" else singles
         per_query, total, checks = [], 0.0, 0.0
         for scene in scenes:
-            runs = [plan_once(parts, scene, planner, args.n, 1.0) for _ in range(args.runs)]
+            runs = [plan_once(parts, scene, planner, args.n, 1.0, profiler)
+                    for _ in range(args.runs)]
             per_query.append(runs)
             total += sum(t for t, _ in runs)
             checks += sum(c for _, c in runs)
@@ -132,6 +145,8 @@ def main() -> None:
             for part in outer:
                 owner = getattr(owner, part)
             setattr(owner, name, getattr(owner, name).__wrapped__)
+    if profiler:
+        profiler.dump_stats(args.profile)
 
 
 if __name__ == "__main__":
