@@ -178,7 +178,8 @@ def run_one(path):
     d = plan.to_json(scene.robot_names)
     row = {"scene": str(path), "status": d["status"], "time_s": d.get("time_s"), "wall_s": round(wall, 2),
            "cost": d.get("cost"), "raw_cost": d["stats"].get("raw_cost"), "method": d.get("method"),
-           "shortcut_time_s": d["stats"].get("shortcut_time_s"), "reason": d.get("reason"),
+           "shortcut_time_s": d["stats"].get("shortcut_time_s"), "shortcuts": d["stats"].get("shortcuts"),
+           "shortcut_stopped": d["stats"].get("shortcut_stopped"), "reason": d.get("reason"),
            "ct_nodes": d["stats"].get("ct_nodes"), "edges": d["stats"].get("edge_evaluations")}
     if plan.solved:
         res = d["stats"]["resolution"]
