@@ -5,11 +5,12 @@ LazySP and the 3-Panda work cells q00-q04 with CBLS (eps 1), deferred
 certification, N = 10000 by default, a fresh evaluator per run with its
 checkers and certificates built before the clock, and prints per planner the
 median query time, the share outside collision checks (``1 - evaluator time /
-query time``, median per query and pooled) and the pooled outside time of the
-parts below, each without the checks it makes:
+query time``, median per query and pooled) and, per query, the pooled time of
+the parts below outside the checks they make and in them:
 
 - ``query graphs``: attaching start and goal (``QueryGraph.__init__``);
-- ``heuristic``: the first L1 heuristic of a graph (inside the first search);
+- ``heuristic``: the first heuristic of a graph (inside the first search; the
+  roadmap heuristic's Dijkstra);
 - ``root searches``: the constraint-free searches with their completion steps
   (``completion.solve_root``; the heuristic is in there);
 - ``constrained LEA*``: CBLS's space-time replanning (``leastar_core``);
@@ -137,7 +138,8 @@ def main() -> None:
               f"(pooled {(1 - checks / total) * 100:.0f} %, {(total - checks) / count * 1e3:.1f} ms "
               f"per query)")
         for label, (wall, inside) in sorted(parts.acc.items(), key=lambda kv: kv[1][1] - kv[1][0]):
-            print(f"    {label:18s} {(wall - inside) / count * 1e3:6.1f} ms per query outside checks")
+            print(f"    {label:18s} {(wall - inside) / count * 1e3:6.1f} ms outside checks, "
+                  f"{inside / count * 1e3:6.1f} ms in checks per query")
         # Undo the wrapping before the next planner (fresh imports keep one layer each).
         for label, (module, path) in PARTS.items():
             owner = importlib.import_module(module)
