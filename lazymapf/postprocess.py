@@ -7,9 +7,9 @@ facade, in this order:
    on by default; off returns the planner's raw path, as the paper reports
    it) under the evaluator that planned, within :func:`shortcut_budget`
    after the planning time: no more than twice what the planning took
-   (``shortcut_search_ratio``, default 2) and no more than ``shortcut_share``
-   of the time limit (default 0.25: 3.75 s of the default 15 s), stopping
-   sooner when it stops improving.
+   (``shortcut_search_ratio``, default 2) or 0.25 s, whichever
+   is longer, and no more than ``shortcut_share`` of the time limit (default
+   0.25: 3.75 s of the default 15 s), stopping sooner when it stops improving.
    The biggest cuts come first, so a short bound costs little length; but
    when the bound ends it, the answer depends on how fast the machine is
    (a large ``shortcut_search_ratio`` leaves the share only, and an answer
@@ -29,7 +29,7 @@ import dataclasses
 
 from .evaluator import Evaluator
 from .result import Plan
-from .settings import PlannerSettings
+from .settings import SHORTCUT_FLOOR_S, PlannerSettings
 from .shortcut import ShortcutSettings, shortcut
 from .trajectory import DEFAULT_SAMPLE_PERIOD, time_parameterize
 from .world import World
@@ -38,14 +38,17 @@ __all__ = ["finish_plan", "shortcut_budget"]
 
 
 def shortcut_budget(settings: PlannerSettings, planning_s: float) -> float:
-    """Seconds shortcutting may take after a plan that took ``planning_s`` to find.
+    """Seconds shortcutting may take after a plan that took ``planning_s`` to find:
+    ``shortcut_search_ratio`` times that, at least
+    :data:`~lazymapf.settings.SHORTCUT_FLOOR_S`, at most
+    ``shortcut_share`` of the time limit.
 
-    No floor: a plan found in 0.1 s gets 0.2 s at the default ratio (the biggest
-    cuts come first; benchmarks/README.md, issue 16, has what that reaches on the
-    work cells, and issue 18, session 8, why the ratio is 2).
+    A plan found in 0.5 s gets 1 s at the default ratio, one found in 10 ms 0.25 s
+    (the biggest cuts come first; benchmarks/README.md, issue 16, has what that
+    reaches on the work cells, and issue 18, session 8, why the ratio is 2).
     """
     return min(settings.shortcut_share * settings.time_limit,
-               settings.shortcut_search_ratio * planning_s)
+               max(SHORTCUT_FLOOR_S, settings.shortcut_search_ratio * planning_s))
 
 
 def finish_plan(plan: Plan, world: World, evaluator: Evaluator, settings: PlannerSettings, *,

@@ -37,6 +37,11 @@ from .roadmap.graph import DEFAULT_HEURISTIC, HEURISTICS
 from .roadmap.params import DEFAULT_N
 
 DEFAULT_TIME_LIMIT = 15.0
+# Shortcutting's bound is at least this long (lazymapf.postprocess.shortcut_budget): the
+# cuts of a plan found in a few milliseconds are kept only once the plan they leave is
+# certified, which takes tens of milliseconds near obstacles (benchmarks/README.md,
+# issue 18, session 9).
+SHORTCUT_FLOOR_S = 0.25
 DEFAULT_WAIT_COST = 1.0
 HIGH_LEVELS = ("plain", "incremental", "bypass")
 # Settings a scene's [roadmap] table supplies when its [planner] table does not.
@@ -151,8 +156,9 @@ class PlannerSettings:
     ``shortcut``: shorten it by coordinated shortcutting (False: the
     planner's raw path); ``shortcut_share``: the share of ``time_limit``
     shortcutting may take after planning; ``shortcut_search_ratio``: and no more
-    than this many times the planning time (a large value leaves only the
-    share);
+    than this many times the planning time, or
+    :data:`SHORTCUT_FLOOR_S` where that is longer (a large
+    value leaves only the share);
     ``velocity_scale`` and
     ``acceleration_scale``: factors in (0, 1] on the joint limits its
     trajectory is timed under.
@@ -174,7 +180,8 @@ class PlannerSettings:
                                     "share of time_limit that shortcutting may take, in (0, 1]")
     shortcut_search_ratio: float = setting(
         2.0, within(0, 1000, open_lo=True),
-        "shortcutting may take at most this many times the planning time")
+        "shortcutting may take at most this many times the planning time "
+        f"(at least {SHORTCUT_FLOOR_S:g} s)")
     velocity_scale: float = setting(1.0, fraction, "factor in (0, 1] on the joint velocity limits")
     acceleration_scale: float = setting(1.0, fraction,
                                         "factor in (0, 1] on the joint acceleration limits")

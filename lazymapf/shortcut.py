@@ -74,7 +74,8 @@ stopping anywhere (deadline) leaves a valid plan (deferred: the last certified
 one, the input before the first checkpoint); one seed gives one answer
 (a ``numpy`` Generator draws every random choice; only a deadline cut can
 end a run early). Time: the caller's bound (the facade: no more than twice
-what the planning took, and no more than ``shortcut_share`` of the time limit, see
+what the planning took or 0.25 s, whichever is longer, and no more than
+``shortcut_share`` of the time limit, see
 :func:`lazymapf.postprocess.shortcut_budget`), of which the cuts may use
 ``1 - corner_share``.
 """

@@ -246,13 +246,15 @@ def test_runs_along_one_line_match_same_direction():
 
 def test_shortcut_budget_is_the_smaller_bound():
     from lazymapf.postprocess import shortcut_budget
-    from lazymapf.settings import PlannerSettings
+    from lazymapf.settings import SHORTCUT_FLOOR_S, PlannerSettings
 
     s = PlannerSettings(time_limit=10.0, shortcut_share=0.25)
     assert s.shortcut_search_ratio == 2.0
     assert shortcut_budget(s, 0.8) == pytest.approx(1.6)  # twice as long as the search took
     assert shortcut_budget(s, 7.0) == pytest.approx(2.5)  # the share of the limit
-    assert shortcut_budget(s, 0.1) == pytest.approx(0.2)  # no floor: a fast search, a short bound
+    assert shortcut_budget(s, 0.2) == pytest.approx(0.4)
+    assert shortcut_budget(s, 0.01) == pytest.approx(SHORTCUT_FLOOR_S)  # a fast search: the floor
+    assert shortcut_budget(s.replace(time_limit=0.4), 0.01) == pytest.approx(0.1)  # within the share
     assert shortcut_budget(s.replace(shortcut_search_ratio=1.0), 0.8) == pytest.approx(0.8)
     assert shortcut_budget(s.replace(shortcut_search_ratio=1000.0), 0.01) == pytest.approx(2.5)
     with pytest.raises(Exception):
