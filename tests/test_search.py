@@ -21,7 +21,7 @@ from lazymapf.search.astar import astar_core
 from lazymapf.search.keys import edge_entry, tie_band
 from lazymapf.search.leastar import leastar_core
 from lazymapf.search.protocol import EdgeMemo
-from lazymapf.search.spacetime import DEAD, FOREVER, ConstraintSet, Labels
+from lazymapf.search.spacetime import DEAD, FOREVER, ConstraintSet, Labels, SpaceTime
 
 # --------------------------------------------------------------------------- toy graphs
 
@@ -651,6 +651,39 @@ def test_leastar_repeats_the_per_edge_queue(seed, dim, exact, k, eps, wait_cost,
     if res.solved:
         assert res.cost == cost
     assert res.stats.vertex_expansions == expansions
+
+
+@settings(max_examples=100, deadline=None)
+@given(seed=seeds, k=st.integers(1, 12), ranges=st.booleans(),
+       deadline_slack=st.sampled_from([None, 0, 2]), wait_cost=st.sampled_from([0.0, 1.0]))
+def test_successors_follow_the_general_rule(seed, k, ranges, deadline_slack, wait_cost):
+    """``SpaceTime.successors`` takes shortcuts for the moves no constraint
+    touches; they must give exactly the moves, in the order, that the general
+    rule (``_moves_to`` for every neighbour below the horizon) gives, at every
+    vertex and arrival time, with move, wait, open-range and deadline constraints."""
+    toy = Toy(seed, n=30, dim=3, p_invalid=0.0)
+    gr = toy.graph
+    rng = np.random.default_rng(seed)
+    items = set(random_constraints(toy, seed, k, False))
+    for _ in range(k):  # constrained edges out of vertices with many other neighbours
+        u = int(rng.integers(0, gr.num_vertices))
+        nb = gr.neighbors(u)[0].tolist()
+        if nb:
+            x = int(rng.choice(nb))
+            items.add((u, x, int(rng.integers(0, 10)), FOREVER) if ranges else
+                      (u, x, int(rng.integers(0, 10))))
+    by = None if deadline_slack is None else 6 + deadline_slack
+    spt = SpaceTime(gr.num_vertices, gr.goal, ConstraintSet(frozenset(items), by), wait_cost)
+    assert spt.moves_out
+    for v in range(gr.num_vertices):
+        ids, lens = (arr.tolist() for arr in gr.neighbors(v))
+        for a in range(spt.horizon):
+            wv = spt.waits.get(v, [])
+            last = next((t for t in wv if t >= a), spt.horizon)
+            expected: list = []
+            for x, w in zip(ids, lens):
+                spt._moves_to(expected, v, x, w, a, last)
+            assert spt.successors(v, a, ids, lens) == expected, (v, a)
 
 
 @settings(max_examples=60, deadline=None)

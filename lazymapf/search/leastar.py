@@ -56,7 +56,11 @@ def leastar_core(graph: SearchGraph, valid: EdgeValid, eps: float,
     front = labels.front
     wc = labels.wc
     rec = labels.rec
-    waits, moves_from, horizon = st.waits, st.moves_from, st.horizon
+    waits, moves_out, horizon = st.waits, st.moves_out, st.horizon
+    # v -> the neighbours whose moves from v take the general rule (a wait
+    # constraint at the neighbour or a constraint on the edge), for the few
+    # vertices with move constraints; every other vertex tests ``waits`` alone.
+    special = {v: xs.union(waits) for v, xs in moves_out.items()}
     # From this arrival on only a move to the goal can still meet the deadline.
     latest = NEVER if st.arrive_by is None else st.arrive_by - 1
 
@@ -74,18 +78,22 @@ def leastar_core(graph: SearchGraph, valid: EdgeValid, eps: float,
         lo, hi = tie_band(fs)
         ids, lens = graph.neighbors(v)
         run = []
-        if v in moves_from or a >= latest:
+        if a >= latest:
             moves = st.successors(v, a, ids.tolist(), lens.tolist())
         else:
             # SpaceTime.successors inlined for the moves no constraint touches
-            # (no constraint on an edge out of v, no wait at the neighbour):
-            # they leave at once. The others go through the general rule.
-            moves = []
+            # (no constraint on the edge, no wait at the neighbour): they leave
+            # at once. The others go through the general rule, together (the
+            # run is sorted, so the order they are generated in does not matter).
+            sp = special.get(v, waits)
+            sp_ids: list[int] = []
+            sp_lens: list[float] = []
             a1 = a + 1 if a + 1 < horizon else horizon
             na1 = a1 * n
             for x, w in zip(ids.tolist(), lens.tolist()):
-                if x in waits:
-                    moves.extend(st.successors(v, a, [x], [w]))
+                if x in sp:
+                    sp_ids.append(x)
+                    sp_lens.append(w)
                     continue
                 gn = gs + w
                 fr = front.get(x)
@@ -101,6 +109,7 @@ def leastar_core(graph: SearchGraph, valid: EdgeValid, eps: float,
                 if lo <= f <= hi:
                     f = fs
                 run.append((f, fs >= f, -gn, na1 + x, a, x))
+            moves = st.successors(v, a, sp_ids, sp_lens) if sp_ids else ()
         for x, w, depart, a1, iv in moves:
             gn = gs + w
             # An edge that cannot improve on x's labels now never will with

@@ -103,6 +103,7 @@ class SpaceTime:
         "horizon",
         "moves",
         "moves_from",
+        "moves_out",
         "n",
         "wait_cost",
         "waits",
@@ -139,6 +140,13 @@ class SpaceTime:
         # Sorted wait-constraint times per vertex: they bound its safe intervals.
         self.waits = {v: sorted(ts) for v, ts in waits.items()}
         self.moves = moves
+        # u -> the neighbours x with a constraint on u -> x (timed or forever): the
+        # only moves out of u that need the general rule (_moves_to) below the horizon.
+        moves_out: dict[int, set[int]] = {}
+        for u, x in (*moves, *forever):
+            if u != x:
+                moves_out.setdefault(u, set()).add(x)
+        self.moves_out = moves_out
         self.moves_from = {u for u, _ in moves} | {u for u, _ in forever}
         self.blocked_forever = forever
         gw = self.waits.get(goal)
@@ -184,21 +192,20 @@ class SpaceTime:
         last = wv[i] if wv and i < len(wv) else H
         out: list[Move] = []
         waits = self.waits
-        # Most moves meet no constraint: none on an edge out of v, no wait at
-        # x. They leave at once (what _moves_to would find) at the cost of one
-        # set test instead of a call, or, past the arrival deadline (a move
+        # Most moves meet no constraint: none on the edge v -> x, no wait at
+        # x. They leave at once (what _moves_to would find) at the cost of two
+        # set tests instead of a call, or, past the arrival deadline (a move
         # must end at the goal by arrive_by, elsewhere by arrive_by - 1, to
-        # reach the goal in time), not at all.
-        if v in self.moves_from:
-            for x, w in zip(ids, lens):
-                self._moves_to(out, v, x, w, a, last)
-            return out
+        # reach the goal in time), not at all. Only the constrained edges of a
+        # vertex with move constraints take the general rule: a CBS vertex
+        # constraint's vertex has ~30 neighbours and one or two constrained edges.
+        cons = self.moves_out.get(v, ())
         by = self.arrive_by
         in_time = by is None or a <= by - 2
         arrival = a + 1 if a + 1 < H else H
         goal = self.goal if by is not None and a == by - 1 else -1
         for x, w in zip(ids, lens):
-            if x not in waits:
+            if x not in waits and x not in cons:
                 if in_time or x == goal:
                     out.append((x, w, a, arrival, x))
             else:
