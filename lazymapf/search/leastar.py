@@ -3,10 +3,10 @@
 from __future__ import annotations
 
 import time
-from heapq import heappop, heappush
+from heapq import heapify, heappop, heappush
 
 from ..result import SearchResult, Stats, Status
-from .keys import tie_band
+from .keys import TIE_RTOL
 from .plain import leastar_plain, plain_result, run_head
 from .protocol import Deadline, EdgeMemo, EdgeValid, SearchGraph
 from .spacetime import DEAD, NEVER, Constraints, Labels
@@ -54,18 +54,24 @@ def leastar_core(graph: SearchGraph, valid: EdgeValid, eps: float,
     heap: list[tuple] = []
     pushes = pops = expansions = 0
     front = labels.front
-    wc = labels.wc
     rec = labels.rec
-    waits, moves_out, horizon = st.waits, st.moves_out, st.horizon
+    dominated = labels.dominated
+    neighbors = graph.neighbors
+    successors = st.successors
+    waits, horizon, rtol = st.waits, st.horizon, TIE_RTOL
     # v -> the neighbours whose moves from v take the general rule (a wait
     # constraint at the neighbour or a constraint on the edge), for the few
     # vertices with move constraints; every other vertex tests ``waits`` alone.
-    special = {v: xs.union(waits) for v, xs in moves_out.items()}
+    special = {v: xs.union(waits) for v, xs in st.moves_out.items()}
     # From this arrival on only a move to the goal can still meet the deadline.
     latest = NEVER if st.arrive_by is None else st.arrive_by - 1
+    # Labels.accepts for a new label at x arrived at a1: x == goal, goal_from <= a1 <= accept_by.
+    goal_from = st.goal_from
+    accept_by = NEVER if st.arrive_by is None else st.arrive_by
 
-    def expand(lid: int, fs: float) -> None:
-        """Queue the out-edges of label ``lid``, whose key is ``fs``, as one sorted run.
+    def expand(lid: int, v: int, a: int, gs: float, fs: float) -> None:
+        """Queue the out-edges of label ``lid`` (at ``v``, arrived at ``a``, cost
+        ``gs``), whose key is ``fs``, as one run.
 
         One entry per run is in the queue at a time, its next edge in the
         order the queue would pop them (as in :func:`.plain.leastar_plain`):
@@ -74,17 +80,17 @@ def leastar_core(graph: SearchGraph, valid: EdgeValid, eps: float,
         """
         nonlocal pushes, expansions
         expansions += 1
-        v, a, gs = rec[lid][:3]
-        lo, hi = tie_band(fs)
-        ids, lens = graph.neighbors(v)
+        tol = rtol * abs(fs)  # keys.tie_band, inline
+        lo, hi = fs - tol, fs + tol
+        ids, lens = neighbors(v)
         run = []
         if a >= latest:
-            moves = st.successors(v, a, ids.tolist(), lens.tolist())
+            moves = successors(v, a, ids.tolist(), lens.tolist())
         else:
             # SpaceTime.successors inlined for the moves no constraint touches
             # (no constraint on the edge, no wait at the neighbour): they leave
             # at once. The others go through the general rule, together (the
-            # run is sorted, so the order they are generated in does not matter).
+            # run is a heap, so the order they are generated in does not matter).
             sp = special.get(v, waits)
             sp_ids: list[int] = []
             sp_lens: list[float] = []
@@ -96,33 +102,31 @@ def leastar_core(graph: SearchGraph, valid: EdgeValid, eps: float,
                     sp_lens.append(w)
                     continue
                 gn = gs + w
-                fr = front.get(x)
-                if fr:
-                    for a0, g0, _ in fr:
-                        if a0 <= a1 and g0 + wc * (a1 - a0) <= gn:
-                            break  # dominated by a label of x (Labels.dominated)
-                    else:
-                        fr = None
-                    if fr is not None:
-                        continue
+                # Few neighbours have a label yet (~7 %), and nearly all of those
+                # dominate this move (the label's own parent among them).
+                if x in front and dominated(x, a1, gn):
+                    continue
                 f = gn + h[x]
                 if lo <= f <= hi:
                     f = fs
                 run.append((f, fs >= f, -gn, na1 + x, a, x))
-            moves = st.successors(v, a, sp_ids, sp_lens) if sp_ids else ()
+            moves = successors(v, a, sp_ids, sp_lens) if sp_ids else ()
         for x, w, depart, a1, iv in moves:
             gn = gs + w
             # An edge that cannot improve on x's labels now never will with
             # this label: a dominating label at v queues fresh copies.
-            if iv not in front or not labels.dominated(iv, a1, gn):
+            if iv not in front or not dominated(iv, a1, gn):
                 f = gn + h[x]
                 if lo <= f <= hi:
                     f = fs
                 run.append((f, fs >= f, -gn, a1 * n + x, depart, iv))
         if run:
-            run.sort()
-            cur = [lid, labels.key(lid), gs, fs, run, 0]
-            heappush(heap, run_head(cur, run[0]))
+            # A heap, not a sorted list: most runs have only their first edge or
+            # two popped before the search ends, and heapify is linear.
+            heapify(run)
+            e = heappop(run)
+            cur = [lid, a * n + v, gs, fs, run, e]
+            heappush(heap, run_head(cur, e))
             pushes += 1
 
     status, found = Status.NO_SOLUTION, -1
@@ -130,47 +134,47 @@ def leastar_core(graph: SearchGraph, valid: EdgeValid, eps: float,
     if labels.accepts(0):
         status, found = Status.SOLVED, 0
     elif not st.hopeless:  # else no label can be accepted: nothing to evaluate
-        expand(0, h[graph.start])
+        expand(0, graph.start, 0, 0.0, h[graph.start])
     status_of = labels.status
-    dominated = labels.dominated
+    add = labels.add
     while heap:
         if clock.expired():
             status = Status.TIMEOUT
             break
         item = heappop(heap)
         pops += 1
-        if best <= item[0]:
+        fe = item[0]
+        if best <= fe:
             break
         cur = item[-1]
         lid = cur[0]
         if status_of[lid] == DEAD:
             continue  # stale: a better label at the source was found since (the whole run)
         run = cur[4]
-        k = cur[5]
-        _, _, ngn, dst, depart, iv = run[k]
+        _, _, ngn, dst, depart, iv = cur[5]
         # The run's next edge not dominated yet goes in the queue (dominance only
         # grows: the others would be skipped at their pop).
-        for k in range(k + 1, len(run)):
-            e = run[k]
+        while run:
+            e = heappop(run)
             if e[5] not in front or not dominated(e[5], e[3] // n, -e[2]):
-                cur[5] = k
+                cur[5] = e
                 heappush(heap, run_head(cur, e))
                 pushes += 1
                 break
         gn = -ngn
         a1, x = divmod(dst, n)
-        if dominated(iv, a1, gn):
+        if iv in front and dominated(iv, a1, gn):
             continue  # x already reached as early and as cheaply: no evaluation needed
         if not valid(rec[lid][0], x):
             continue
-        nid = labels.add(iv, x, a1, gn, lid, depart)
-        if labels.accepts(nid):
+        nid = add(iv, x, a1, gn, lid, depart)
+        if x == goal and goal_from <= a1 <= accept_by:  # labels.accepts(nid)
             # Keys, not g: A* stops on the goal's key, and the two must agree on
             # ties; a key is within TIE_RTOL of g here (h(goal) = 0).
-            if item[0] < best:
-                best, found, status = item[0], nid, Status.SOLVED
+            if fe < best:
+                best, found, status = fe, nid, Status.SOLVED
             continue  # out-edges of an accepted goal have f >= f(goal): never useful
-        expand(nid, item[0])
+        expand(nid, x, a1, gn, fe)
     stats.vertex_expansions += expansions
     stats.queue_operations += pushes + pops
     return status, found, labels
