@@ -83,7 +83,8 @@ def leastar_core(graph: SearchGraph, valid: EdgeValid, eps: float,
         tol = rtol * abs(fs)  # keys.tie_band, inline
         lo, hi = fs - tol, fs + tol
         ids, lens = neighbors(v)
-        run = []
+        run: list[tuple] = []
+        append = run.append
         if a >= latest:
             moves = successors(v, a, ids.tolist(), lens.tolist())
         else:
@@ -109,7 +110,7 @@ def leastar_core(graph: SearchGraph, valid: EdgeValid, eps: float,
                 f = gn + h[x]
                 if lo <= f <= hi:
                     f = fs
-                run.append((f, fs >= f, -gn, na1 + x, a, x))
+                append((f, fs >= f, -gn, na1 + x, a, x))
             moves = successors(v, a, sp_ids, sp_lens) if sp_ids else ()
         for x, w, depart, a1, iv in moves:
             gn = gs + w

@@ -9,13 +9,13 @@ searches): they pop, evaluate and break ties exactly as the space-time loops
 do (same keys, same order, same edges evaluated, same answer; the tests
 compare the two), at a fraction of the per-neighbour cost. The only counter
 that differs is ``queue_operations`` (LEA* queues each label's out-edges as
-one sorted run, below).
+one run, below).
 """
 
 from __future__ import annotations
 
 import time
-from heapq import heappop, heappush
+from heapq import heapify, heappop, heappush
 
 import numpy as np
 
@@ -151,12 +151,12 @@ def leastar_plain(graph: SearchGraph, valid: EdgeValid, eps: float, deadline: fl
     """LEA* without constraints; returns (status, path, cost).
 
     The space-time loop pushes one queue entry per out-edge of an expanded
-    label. Here a label's out-edges are sorted once by the order the queue
-    would pop them in (all share the source's fields of the entry key,
-    :func:`~.keys.edge_entry`) and only the first is queued; popping it queues
+    label. Here a label's out-edges form one run, a heap ordered as the queue
+    would pop them (all share the source's fields of the entry key,
+    :func:`~.keys.edge_entry`), and only its first is queued; popping it queues
     the next. The pops come out in the same order, so the same edges are
-    evaluated: a sorted run merged through a heap yields the order of the
-    heap of all its entries. Edges already dominated when their label is
+    evaluated: runs popped in order and merged through a heap yield the order
+    of the heap of all their entries. Edges already dominated when their label is
     expanded, or when the run reaches them, are left out, as the space-time
     loop leaves them out (dominance only grows, so they would be skipped at
     their pop anyway, and an entry popped past the stopping key stops the
@@ -179,13 +179,14 @@ def leastar_plain(graph: SearchGraph, valid: EdgeValid, eps: float, deadline: fl
     neighbors = graph.neighbors
 
     def expand(lid: int, v: int, gs: float, fs: float) -> None:
-        """Queue the first of the sorted out-edges of label ``lid`` (vertex v, key fs)."""
+        """Queue the first of the out-edges of label ``lid`` (vertex v, key fs) in pop order."""
         nonlocal pushes, expansions
         expansions += 1
         tol = rtol * abs(fs)
         lo, hi = fs - tol, fs + tol
         ids, lens = neighbors(v)
-        run = []
+        run: list[tuple] = []
+        append = run.append
         for x, w in zip(ids.tolist(), lens.tolist()):
             gn = gs + w
             if gn < g[x]:
@@ -194,11 +195,15 @@ def leastar_plain(graph: SearchGraph, valid: EdgeValid, eps: float, deadline: fl
                     f = fs
                 # Within one source, _entry's keys order by (f(e), [f(src) >= f(e)],
                 # -g_new, target): the source's own fields are equal.
-                run.append((f, fs >= f, -gn, x))
+                append((f, fs >= f, -gn, x))
         if run:
-            run.sort()
-            cur = [lid, v, gs, fs, run, 0]
-            heappush(heap, run_head(cur, run[0]))
+            # A heap, not a sorted list: most runs have only their first edge or
+            # two popped before the search ends, and heapify is linear (the keys
+            # are distinct, so the pops come out in the sorted order).
+            heapify(run)
+            e = heappop(run)
+            cur = [lid, v, gs, fs, run, e]
+            heappush(heap, run_head(cur, e))
             pushes += 1
 
     status, found = Status.NO_SOLUTION, -1
@@ -221,13 +226,12 @@ def leastar_plain(graph: SearchGraph, valid: EdgeValid, eps: float, deadline: fl
         if live[v] != lid:
             continue  # stale: a better label at the source since (its whole run)
         run = cur[4]
-        k = cur[5]
-        _, _, ngn, x = run[k]
+        _, _, ngn, x = cur[5]
         # The run's next edge that x's label does not dominate yet goes in the queue.
-        for k in range(k + 1, len(run)):
-            e = run[k]
+        while run:
+            e = heappop(run)
             if g[e[3]] > -e[2]:
-                cur[5] = k
+                cur[5] = e
                 heappush(heap, run_head(cur, e))
                 pushes += 1
                 break
@@ -256,6 +260,7 @@ def leastar_plain(graph: SearchGraph, valid: EdgeValid, eps: float, deadline: fl
 
 def run_head(cur: list, edge: tuple) -> tuple:
     """Queue entry of ``edge`` (f(e), flag, -g_new, target key, ...) of the run
-    ``cur`` (label, its state key, g, f, sorted edges, position): the key
+    ``cur`` (label, its state key, g, f, the run's other edges as a heap, this
+    edge): the key
     :func:`~.keys.edge_entry` gives the edge, with the run as payload."""
     return edge_entry(edge[0], cur[3], cur[2], cur[1], -edge[2], edge[3], cur)
