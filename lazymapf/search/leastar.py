@@ -120,7 +120,7 @@ def leastar_core(graph: SearchGraph, valid: EdgeValid, eps: float,
                 f = gn + h[x]
                 if lo <= f <= hi:
                     f = fs
-                run.append((f, fs >= f, -gn, a1 * n + x, depart, iv))
+                append((f, fs >= f, -gn, a1 * n + x, depart, iv))
         if run:
             # A heap, not a sorted list: most runs have only their first edge or
             # two popped before the search ends, and heapify is linear.
