@@ -76,7 +76,8 @@ def leastar_core(graph: SearchGraph, valid: EdgeValid, eps: float,
         One entry per run is in the queue at a time, its next edge in the
         order the queue would pop them (as in :func:`.plain.leastar_plain`):
         within one source :func:`.keys.edge_entry`'s keys order by (f(e), [f(src) >=
-        f(e)], -g_new, target key, then the move's departure and interval).
+        f(e)], -g_new, target key); the flag is a function of f(e) there, so a run
+        entry is (f(e), -g_new, target key, departure, interval id).
         """
         nonlocal pushes, expansions
         expansions += 1
@@ -110,7 +111,7 @@ def leastar_core(graph: SearchGraph, valid: EdgeValid, eps: float,
                 f = gn + h[x]
                 if lo <= f <= hi:
                     f = fs
-                append((f, fs >= f, -gn, na1 + x, a, x))
+                append((f, -gn, na1 + x, a, x))
             moves = successors(v, a, sp_ids, sp_lens) if sp_ids else ()
         for x, w, depart, a1, iv in moves:
             gn = gs + w
@@ -120,7 +121,7 @@ def leastar_core(graph: SearchGraph, valid: EdgeValid, eps: float,
                 f = gn + h[x]
                 if lo <= f <= hi:
                     f = fs
-                append((f, fs >= f, -gn, a1 * n + x, depart, iv))
+                append((f, -gn, a1 * n + x, depart, iv))
         if run:
             # A heap, not a sorted list: most runs have only their first edge or
             # two popped before the search ends, and heapify is linear.
@@ -152,12 +153,12 @@ def leastar_core(graph: SearchGraph, valid: EdgeValid, eps: float,
         if status_of[lid] == DEAD:
             continue  # stale: a better label at the source was found since (the whole run)
         run = cur[4]
-        _, _, ngn, dst, depart, iv = cur[5]
+        _, ngn, dst, depart, iv = cur[5]
         # The run's next edge not dominated yet goes in the queue (dominance only
         # grows: the others would be skipped at their pop).
         while run:
             e = heappop(run)
-            if e[5] not in front or not dominated(e[5], e[3] // n, -e[2]):
+            if e[4] not in front or not dominated(e[4], e[2] // n, -e[1]):
                 cur[5] = e
                 heappush(heap, run_head(cur, e))
                 pushes += 1

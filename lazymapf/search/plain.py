@@ -193,9 +193,10 @@ def leastar_plain(graph: SearchGraph, valid: EdgeValid, eps: float, deadline: fl
                 f = gn + h[x]
                 if lo <= f <= hi:
                     f = fs
-                # Within one source, _entry's keys order by (f(e), [f(src) >= f(e)],
-                # -g_new, target): the source's own fields are equal.
-                append((f, fs >= f, -gn, x))
+                # Within one source, edge_entry's keys order by (f(e), [f(src) >= f(e)],
+                # -g_new, target): the source's own fields are equal, and the flag
+                # is a function of f(e), so (f(e), -g_new, target) orders the same.
+                append((f, -gn, x))
         if run:
             # A heap, not a sorted list: most runs have only their first edge or
             # two popped before the search ends, and heapify is linear (the keys
@@ -226,11 +227,11 @@ def leastar_plain(graph: SearchGraph, valid: EdgeValid, eps: float, deadline: fl
         if live[v] != lid:
             continue  # stale: a better label at the source since (its whole run)
         run = cur[4]
-        _, _, ngn, x = cur[5]
+        _, ngn, x = cur[5]
         # The run's next edge that x's label does not dominate yet goes in the queue.
         while run:
             e = heappop(run)
-            if g[e[3]] > -e[2]:
+            if g[e[2]] > -e[1]:
                 cur[5] = e
                 heappush(heap, run_head(cur, e))
                 pushes += 1
@@ -259,8 +260,7 @@ def leastar_plain(graph: SearchGraph, valid: EdgeValid, eps: float, deadline: fl
 
 
 def run_head(cur: list, edge: tuple) -> tuple:
-    """Queue entry of ``edge`` (f(e), flag, -g_new, target key, ...) of the run
+    """Queue entry of ``edge`` (f(e), -g_new, target key, ...) of the run
     ``cur`` (label, its state key, g, f, the run's other edges as a heap, this
-    edge): the key
-    :func:`~.keys.edge_entry` gives the edge, with the run as payload."""
-    return edge_entry(edge[0], cur[3], cur[2], cur[1], -edge[2], edge[3], cur)
+    edge): the key :func:`~.keys.edge_entry` gives the edge, with the run as payload."""
+    return edge_entry(edge[0], cur[3], cur[2], cur[1], -edge[1], edge[2], cur)
