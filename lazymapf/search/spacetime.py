@@ -196,9 +196,9 @@ class SpaceTime:
         # x. They leave at once (what _moves_to would find) at the cost of two
         # set tests instead of a call, or, past the arrival deadline (a move
         # must end at the goal by arrive_by, elsewhere by arrive_by - 1, to
-        # reach the goal in time), not at all. Only the constrained edges of a
-        # vertex with move constraints take the general rule: a CBS vertex
-        # constraint's vertex has ~30 neighbours and one or two constrained edges.
+        # reach the goal in time), not at all. Of a vertex with move constraints
+        # only the constrained edges take the general rule: such a vertex has
+        # ~30 neighbours in a CBS query and usually one or two constrained edges.
         cons = self.moves_out.get(v, ())
         by = self.arrive_by
         in_time = by is None or a <= by - 2
