@@ -622,10 +622,11 @@ def leastar_per_edge(graph, valid, eps: float, constraints, wait_cost: float):
 def test_leastar_repeats_the_per_edge_queue(seed, dim, exact, k, eps, wait_cost, p_invalid, ranges,
                                             deadline_slack):
     """LEA*'s loops (constraint-free and space-time) queue a label's out-edges as
-    one sorted run and skip what they know to be dominated: they must evaluate
-    the same edges in the same order, and return the same path, cost and
-    expansions, as the per-edge queue does, with and without constraints (points,
-    open ranges, arrival deadlines, waits charged or free)."""
+    one run (a heap, popped in key order) and skip what they know to be
+    dominated: they must evaluate the same edges in the same order, and return
+    the same path, cost and expansions, as the per-edge queue does, with and
+    without constraints (points, open ranges, arrival deadlines, waits charged
+    or free)."""
     toy = Toy(seed, n=30, dim=dim, exact=exact, p_invalid=p_invalid)
     gr = toy.graph
     items = set(random_constraints(toy, seed, k, False)) if k else set()
