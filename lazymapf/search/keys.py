@@ -46,7 +46,7 @@ def edge_entry(f_e: float, f_src: float, g_src: float, src: int, g_new: float, d
     ``payload`` rides along at the end. It is never compared: no two entries
     share source and target state with equal g, so the keys differ before it.
     Within one source the entries order by (f(e), [f_src >= f(e)], -g_new, dst):
-    the searches queue a source's out-edges as one run sorted that way.
+    the searches queue a source's out-edges as one run popped in that order (a heap).
     """
     if f_src < f_e:
         return (f_e, 0, -g_new, dst, -g_src, src, payload)
