@@ -363,6 +363,28 @@ def test_lazy_distances_are_the_query_graphs_shortest_paths(robot, roadmap):
         QueryGraph(roadmap, [qg.config(qg.start), qg.config(qg.goal)], heuristic="euclid")
 
 
+def test_neighbor_lists_follow_the_graph(robot, roadmap):
+    """The searches' list form of ``neighbors``: the same ids and lengths for every
+    vertex, kept per vertex, and renewed where ``augment`` adds edges (fails if the
+    kept lists outlived the augmentation)."""
+    rng = np.random.default_rng(8)
+    lo, hi = robot.lower, robot.upper
+    qg = QueryGraph(roadmap, [rng.uniform(lo, hi), rng.uniform(lo, hi)])
+
+    def same_everywhere():
+        for v in range(qg.num_vertices):
+            ids, lens = qg.neighbors(v)
+            assert qg.neighbor_lists(v) == (ids.tolist(), lens.tolist())
+
+    same_everywhere()
+    assert qg.neighbor_lists(qg.start) is qg.neighbor_lists(qg.start)  # kept
+    near = int(qg.neighbor_lists(qg.goal)[0][0])
+    before = list(qg.neighbor_lists(near)[0])
+    new = qg.augment(qg.config(near)[None, :] + 1e-3)
+    assert new[0] in qg.neighbor_lists(near)[0] and new[0] not in before
+    same_everywhere()
+
+
 def test_query_graph_fallback_and_vertex_queries(robot, roadmap):
     before = snapshot(roadmap)
     q = _free_config(robot, np.random.default_rng(6))

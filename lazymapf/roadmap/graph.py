@@ -216,6 +216,7 @@ class QueryGraph:
         # (most attached vertices are never expanded).
         self._back = back
         self._merged: dict[int, tuple[np.ndarray, np.ndarray]] = {}
+        self._lists: dict[int, tuple[list[int], list[float]]] = {}  # neighbor_lists
         self._extra_arr = (np.array(self._extra_configs).reshape(-1, roadmap.dof)
                            if self._extra_configs else np.zeros((0, roadmap.dof)))
 
@@ -264,6 +265,19 @@ class QueryGraph:
                 np.concatenate([ids, np.fromiter((u for u, _ in extra), np.int64, len(extra))]),
                 np.concatenate([lens, np.fromiter((d for _, d in extra), np.float64, len(extra))]))
         return merged
+
+    def neighbor_lists(self, v: int) -> tuple[list[int], list[float]]:
+        """:meth:`neighbors` as Python lists, converted once per vertex and kept.
+
+        The searches' inner loops index plain lists (several times faster than
+        numpy scalars), and every search on this graph shares them: LazySP's
+        rounds and CBS's constrained searches expand the same vertices again.
+        """
+        out = self._lists.get(v)
+        if out is None:
+            ids, lens = self.neighbors(v)
+            out = self._lists[v] = (ids.tolist(), lens.tolist())
+        return out
 
     def attachment(self, v: int) -> tuple[np.ndarray, np.ndarray]:
         """The neighbours of ``v`` and their edge lengths, shortest edge first
@@ -323,7 +337,8 @@ class QueryGraph:
             known.update(nbrs)
             self._extra_adj[v] = (np.fromiter(known, dtype=np.int64, count=len(known)),
                                   np.fromiter(known.values(), dtype=np.float64, count=len(known)))
-        # Derived data no longer covers every vertex.
+        # Derived data no longer covers every vertex (and old vertices gained neighbours).
+        self._lists.clear()
         self._heuristics.clear()
         self._lazy.clear()
         self.__dict__.pop("all_configs", None)

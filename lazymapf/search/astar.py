@@ -70,8 +70,8 @@ def astar_core(graph: SearchGraph, valid: EdgeValid, eps: float,
         expansions += 1
         v, a, gs = rec[lid][:3]
         lo, hi = tie_band(fs)
-        ids, lens = graph.neighbors(v)
-        for x, w, depart, a1, iv in st.successors(v, a, ids.tolist(), lens.tolist()):
+        ids, lens = graph.neighbor_lists(v)
+        for x, w, depart, a1, iv in st.successors(v, a, ids, lens):
             # The closed test is Labels.closed inlined: this is the innermost
             # loop. ``valid`` is memoised, so one call per move costs one check
             # per neighbour.

@@ -5,7 +5,7 @@ from __future__ import annotations
 import time
 
 from ..result import SearchResult, Stats, Status
-from .plain import Adjacency, astar_plain, plain_result
+from .plain import astar_plain, plain_result
 from .protocol import Deadline, EdgeValid, SearchGraph
 
 
@@ -16,19 +16,17 @@ def lazysp(graph: SearchGraph, valid: EdgeValid, eps: float = 1.0,
     Each round runs A* (h = eps * L1, no evaluation) on the graph minus the
     edges known to be invalid, then evaluates the path's unknown edges in
     order until one fails (next round) or all pass (the answer). The rounds
-    share the graph's adjacency lists (:class:`~.plain.Adjacency`).
+    share the graph's adjacency lists (``neighbor_lists``).
     """
     t0 = time.perf_counter()
     stats = Stats()
     clock = Deadline(deadline)
     known: dict[tuple[int, int], bool] = {}  # unordered pair -> validity
     blocked: dict[int, set[int]] = {}  # vertex -> neighbours known invalid (both directions)
-    adjacency = Adjacency(graph)
     while True:
         if clock.expired():
             return plain_result(graph, Status.TIMEOUT, stats, t0, [], float("inf"))
-        status, path, cost = astar_plain(graph, None, eps, deadline, stats, blocked=blocked,
-                                         adjacency=adjacency)
+        status, path, cost = astar_plain(graph, None, eps, deadline, stats, blocked=blocked)
         if status is not Status.SOLVED:
             return plain_result(graph, status, stats, t0, [], float("inf"))
         all_valid = True

@@ -56,7 +56,7 @@ def leastar_core(graph: SearchGraph, valid: EdgeValid, eps: float,
     front = labels.front
     rec = labels.rec
     dominated = labels.dominated
-    neighbors = graph.neighbors
+    neighbors = graph.neighbor_lists
     successors = st.successors
     waits, horizon, rtol = st.waits, st.horizon, TIE_RTOL
     # v -> the neighbours whose moves from v take the general rule (a wait
@@ -87,7 +87,7 @@ def leastar_core(graph: SearchGraph, valid: EdgeValid, eps: float,
         run: list[tuple] = []
         append = run.append
         if a >= latest:
-            moves = successors(v, a, ids.tolist(), lens.tolist())
+            moves = successors(v, a, ids, lens)
         else:
             # SpaceTime.successors inlined for the moves no constraint touches
             # (no constraint on the edge, no wait at the neighbour): they leave
@@ -98,7 +98,7 @@ def leastar_core(graph: SearchGraph, valid: EdgeValid, eps: float,
             sp_lens: list[float] = []
             a1 = a + 1 if a + 1 < horizon else horizon
             na1 = a1 * n
-            for x, w in zip(ids.tolist(), lens.tolist()):
+            for x, w in zip(ids, lens):
                 if x in sp:
                     sp_ids.append(x)
                     sp_lens.append(w)

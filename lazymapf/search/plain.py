@@ -26,27 +26,6 @@ from .protocol import Deadline, EdgeValid, SearchGraph
 INF = float("inf")
 
 
-class Adjacency:
-    """A graph's neighbour ids and edge lengths as Python lists, converted once per vertex.
-
-    The inner loops index plain lists (several times faster than numpy
-    scalars); LazySP's rounds expand the same vertices again and share one.
-    """
-
-    __slots__ = ("_graph", "_lists")
-
-    def __init__(self, graph: SearchGraph):
-        self._graph = graph
-        self._lists: dict[int, tuple[list[int], list[float]]] = {}
-
-    def __call__(self, v: int) -> tuple[list[int], list[float]]:
-        out = self._lists.get(v)
-        if out is None:
-            ids, lens = self._graph.neighbors(v)
-            out = self._lists[v] = (ids.tolist(), lens.tolist())
-        return out
-
-
 def plain_result(graph: SearchGraph, status: Status, stats: Stats, t0: float,
                  vertices: list[int], cost: float) -> SearchResult:
     """SearchResult of a plain search; stamps ``stats.time_s`` since ``t0``."""
@@ -61,8 +40,7 @@ def plain_result(graph: SearchGraph, status: Status, stats: Stats, t0: float,
 
 def astar_plain(graph: SearchGraph, valid: EdgeValid | None, eps: float, deadline: float | None,
                 stats: Stats, wait_cost: float = 0.0,
-                blocked: dict[int, set[int]] | None = None,
-                adjacency: Adjacency | None = None) -> tuple[Status, list[int], float]:
+                blocked: dict[int, set[int]] | None = None) -> tuple[Status, list[int], float]:
     """A* without constraints; returns (status, path, cost).
 
     ``valid`` is called as given, for every neighbour that is not closed, in
@@ -75,7 +53,7 @@ def astar_plain(graph: SearchGraph, valid: EdgeValid | None, eps: float, deadlin
     start, goal = graph.start, graph.goal
     n = graph.num_vertices
     h = graph.heuristic(goal, eps)
-    adj = adjacency or Adjacency(graph)
+    adj = graph.neighbor_lists
     clock = Deadline(deadline)
     g = [INF] * n
     closed_g = [INF] * n  # g at which the vertex was expanded (inf: open)
@@ -177,7 +155,7 @@ def leastar_plain(graph: SearchGraph, valid: EdgeValid, eps: float, deadline: fl
     heap: list[tuple] = []
     pushes = pops = expansions = 0
     rtol = TIE_RTOL
-    neighbors = graph.neighbors
+    neighbors = graph.neighbor_lists
 
     def expand(lid: int, v: int, gs: float, fs: float) -> None:
         """Queue the first of the out-edges of label ``lid`` (vertex v, key fs) in pop order."""
@@ -188,7 +166,7 @@ def leastar_plain(graph: SearchGraph, valid: EdgeValid, eps: float, deadline: fl
         ids, lens = neighbors(v)
         run: list[tuple] = []
         append = run.append
-        for x, w in zip(ids.tolist(), lens.tolist()):
+        for x, w in zip(ids, lens):
             gn = gs + w
             if gn < g[x]:
                 f = gn + h[x]

@@ -34,8 +34,13 @@ class SearchGraph(Protocol):
         """Neighbour ids and the L1 lengths of the edges to them."""
         ...
 
+    def neighbor_lists(self, v: int) -> tuple[list[int], list[float]]:
+        """:meth:`neighbors` as Python lists (the searches' inner loops iterate them)."""
+        ...
+
     def heuristic(self, goal: int, eps: float = 1.0) -> Sequence[float]:
-        """``eps`` times the L1 distance from every vertex to ``goal`` (indexed by vertex)."""
+        """``eps`` times a consistent lower bound on every vertex's way to ``goal``
+        (indexed by vertex)."""
         ...
 
     def config(self, v: int) -> np.ndarray: ...
