@@ -35,10 +35,12 @@ def setup(tmp_path_factory):
 def test_multi_arm(benchmark, setup, name, eps):
     roadmap, scenes = setup
     planner = make_planner(name, [roadmap] * 3)
+    # Each planner takes its own settings class (RRT-Connect has no eps).
+    settings = (CBSSettings(eps=eps, time_limit=10.0, seed=0) if planner.needs_roadmaps
+                else planner.settings_type(time_limit=10.0, seed=0))
 
     def run():
-        return [planner.plan(s.problem, Evaluator(s.world),
-                             CBSSettings(eps=eps, time_limit=10.0, seed=0)) for s in scenes]
+        return [planner.plan(s.problem, Evaluator(s.world), settings) for s in scenes]
     plans = benchmark.pedantic(run, rounds=2, iterations=1)
     benchmark.extra_info["solved"] = sum(p.solved for p in plans)
     benchmark.extra_info["edge_evaluations"] = float(np.mean([p.stats.edge_evaluations for p in plans]))
