@@ -102,7 +102,6 @@ class SpaceTime:
         "hopeless",
         "horizon",
         "moves",
-        "moves_from",
         "moves_out",
         "n",
         "wait_cost",
@@ -147,7 +146,6 @@ class SpaceTime:
             if u != x:
                 moves_out.setdefault(u, set()).add(x)
         self.moves_out = moves_out
-        self.moves_from = {u for u, _ in moves} | {u for u, _ in forever}
         self.blocked_forever = forever
         gw = self.waits.get(goal)
         # Earliest arrival time at the goal after which the arm may wait forever.
@@ -179,7 +177,7 @@ class SpaceTime:
             if self.arrive_by is not None:
                 return []  # too late to be at the goal by the deadline
             # Past every constraint: leave at once, exactly as the plain search.
-            if v in self.moves_from and self.blocked_forever:
+            if v in self.moves_out and self.blocked_forever:
                 pairs = [(x, w) for x, w in zip(ids, lens) if (v, x) not in self.blocked_forever]
                 ids, lens = [x for x, _ in pairs], [w for _, w in pairs]
             if not self.waits:
