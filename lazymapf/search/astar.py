@@ -15,7 +15,7 @@ from .spacetime import NEVER, OPEN, Constraints, Labels
 def astar(graph: SearchGraph, valid: EdgeValid, eps: float = 1.0,
           constraints: Constraints | None = None,
           deadline: float | None = None, wait_cost: float = 0.0) -> SearchResult:
-    """A* from ``graph.start`` to ``graph.goal`` with h = eps * L1.
+    """A* from ``graph.start`` to ``graph.goal`` with h = ``graph.heuristic(goal, eps)``.
 
     Expanding a vertex evaluates every outgoing edge to a not-closed
     neighbour, as A* does when it generates successors. With ``constraints``

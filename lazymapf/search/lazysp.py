@@ -13,7 +13,7 @@ def lazysp(graph: SearchGraph, valid: EdgeValid, eps: float = 1.0,
            deadline: float | None = None) -> SearchResult:
     """LazySP: shortest path on the lazy graph, then evaluate it front to back.
 
-    Each round runs A* (h = eps * L1, no evaluation) on the graph minus the
+    Each round runs A* (h = ``graph.heuristic(goal, eps)``, no evaluation) on the graph minus the
     edges known to be invalid, then evaluates the path's unknown edges in
     order until one fails (next round) or all pass (the answer). The rounds
     share the graph's adjacency lists (``neighbor_lists``).

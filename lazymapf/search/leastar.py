@@ -15,7 +15,7 @@ from .spacetime import DEAD, NEVER, Constraints, Labels
 def leastar(graph: SearchGraph, valid: EdgeValid, eps: float = 1.0,
             constraints: Constraints | None = None,
             deadline: float | None = None, wait_cost: float = 0.0) -> SearchResult:
-    """LEA* from ``graph.start`` to ``graph.goal`` with h = eps * L1.
+    """LEA* from ``graph.start`` to ``graph.goal`` with h = ``graph.heuristic(goal, eps)``.
 
     The queue holds edges keyed by f(e) = g(v0) + w(e) + h(v1) (snapped to the
     source's f within rounding, as A* snaps its keys: :mod:`.keys`); an edge is
