@@ -633,9 +633,15 @@ def completion_extra(outcomes: list[RootOutcome]) -> dict:
 
 
 def composite_rrtconnect(evaluator: Evaluator, starts: list[np.ndarray], goals: list[np.ndarray],
-                         *, seed: int, until: float, info: dict) -> list[np.ndarray] | None:
+                         *, seed: int, until: float, info: dict,
+                         moving: Sequence[int] | None = None) -> list[np.ndarray] | None:
     """All arms at once: RRT-Connect in the composite joint space, as the baseline plans,
     returning one (K, dof_i) path per arm (every arm moving on every step) or None.
+
+    ``moving``: the arms that plan (default all); every other arm rests at its
+    start, which must be its goal, and is an obstacle to them (its path repeats
+    that configuration). The staged turn of :mod:`lazymapf.multi.cbs` moves two
+    arms that block each other this way, the others held still.
 
     States and motions are checked by the checks a CBS answer is judged by: each
     arm's ``config_valid`` / ``motion_valid`` and ``pair_config_valid`` /
@@ -645,42 +651,62 @@ def composite_rrtconnect(evaluator: Evaluator, starts: list[np.ndarray], goals: 
     takes 0.5-0.7 s to build for ten arms, more than a late turn has.
     So the answer is certified like any other, and the deferred certification
     of the whole answer finds it in the caches. ``info`` gets RRT-Connect's
-    ``motion_checks`` and ``tree_vertices``.
+    ``motion_checks`` and ``tree_vertices``, or ``in_collision``: ``"start"`` or
+    ``"goal"``, where the composite state is not free (None at once).
     """
     world = evaluator.world
-    dofs = world.dofs
-    cuts = np.cumsum(dofs)[:-1]
-    n = len(dofs)
-    pairs = [(i, k) for i in range(n) for k in range(i + 1, n) if evaluator.arms_can_touch(i, k)]
-    lower = np.concatenate([a.robot.lower for a in world.arms]).astype(float)
-    upper = np.concatenate([a.robot.upper for a in world.arms]).astype(float)
-    start = np.concatenate([np.asarray(q, dtype=float) for q in starts])
-    goal = np.concatenate([np.asarray(q, dtype=float) for q in goals])
+    n = len(world.arms)
+    arms = list(range(n)) if moving is None else sorted(set(moving))
+    held = {k: np.asarray(starts[k], dtype=float) for k in range(n) if k not in arms}
+    for k, q in held.items():
+        if not np.array_equal(q, goals[k]):
+            raise ValueError(f"composite_rrtconnect: arm {k} does not move, but its goal is "
+                             f"not its start")
+    cuts = np.cumsum([world.dofs[i] for i in arms])[:-1]
+    pairs = [(i, k) for a, i in enumerate(arms) for k in arms[a + 1:]
+             if evaluator.arms_can_touch(i, k)]
+    against = [(i, k) for i in arms for k in held if evaluator.arms_can_touch(i, k)]
+    lower = np.concatenate([world.arms[i].robot.lower for i in arms]).astype(float)
+    upper = np.concatenate([world.arms[i].robot.upper for i in arms]).astype(float)
+    start = np.concatenate([np.asarray(starts[i], dtype=float) for i in arms])
+    goal = np.concatenate([np.asarray(goals[i], dtype=float) for i in arms])
 
     clock = time.perf_counter
 
     def state_free(q: np.ndarray) -> bool:
-        a = np.split(q, cuts)
-        return (all(evaluator.config_valid(i, a[i]) for i in range(n))
-                and all(evaluator.pair_config_valid(i, a[i], k, a[k]) for i, k in pairs))
+        a = dict(zip(arms, np.split(q, cuts)))
+        return (all(evaluator.config_valid(i, a[i]) for i in arms)
+                and all(evaluator.pair_config_valid(i, a[i], k, a[k]) for i, k in pairs)
+                and all(evaluator.pair_config_valid(i, a[i], k, held[k]) for i, k in against))
 
     def step_free(q0: np.ndarray, q1: np.ndarray) -> bool:
         # One composite motion is up to n certified motions and n (n - 1) / 2 certified
         # pairs (seconds for ten arms near each other): past ``until`` it is refused
         # between two of them (unchecked, so nothing is cached), and the search stops.
-        a, b = np.split(q0, cuts), np.split(q1, cuts)
-        for i in range(n):
+        a, b = dict(zip(arms, np.split(q0, cuts))), dict(zip(arms, np.split(q1, cuts)))
+        for i in arms:
             if clock() > until:
                 return False
             if not np.array_equal(a[i], b[i]) and not evaluator.motion_valid(i, a[i], b[i]):
                 return False
-        return all(clock() <= until and evaluator.arms_apart(i, a[i], b[i], k, a[k], b[k])
-                   for i, k in pairs)
+        return (all(clock() <= until and evaluator.arms_apart(i, a[i], b[i], k, a[k], b[k])
+                    for i, k in pairs)
+                and all(clock() <= until and evaluator.arms_apart(i, a[i], b[i], k, held[k], held[k])
+                        for i, k in against))
 
     with evaluator.certifying():
+        # An end in collision (a moving arm's goal where a held arm rests) has no path,
+        # which RRT-Connect would only find out at the deadline.
+        for end, q in (("start", start), ("goal", goal)):
+            if not state_free(q):
+                info["in_collision"] = end
+                return None
         out = rrt_connect(lower, upper, start, goal, state_free, step_free,
                           seed=seed, deadline=until)
     info.update({k: out.info[k] for k in ("motion_checks", "tree_vertices") if k in out.info})
     if not out.solved:
         return None
-    return [np.ascontiguousarray(p) for p in np.split(out.states, cuts, axis=1)]
+    planned = dict(zip(arms, np.split(out.states, cuts, axis=1)))
+    steps = len(out.states)
+    return [np.ascontiguousarray(planned[i]) if i in planned else np.tile(held[i], (steps, 1))
+            for i in range(n)]
