@@ -277,8 +277,15 @@ def summary_line(plan, wrote: list[str]) -> str:
     work = f"{s.edge_evaluations} edge evaluations ({s.cache_hits} cache hits)"
     if s.ct_nodes:  # constraint-tree planners only (CBS, CBLS); the others have none
         work += f", {s.ct_nodes} CT nodes"
-    if plan.extra.get("method") == "prioritized":  # CBS's fallback answered
+    method = plan.extra.get("method")  # a CBS turn's answer, not the tree's
+    if method == "prioritized":
         work += f", answer by prioritized planning ({plan.extra['prioritized_trigger']})"
+    elif method == "staged":
+        st = plan.extra["staged"]
+        arms = " and ".join(f"arm {a + 1}" for a in st["arms"])
+        work += f", answer by the staged turn ({arms} {st['order'].split()[-1]})"
+    elif method == "composite rrtconnect":
+        work += ", answer by RRT-Connect in the composite space"
     post = ""
     if plan.shortcut is not None:
         post += (f"; shortcut from {plan.raw_cost:.3f} ({plan.shortcut['shortcuts']} cuts in "

@@ -128,3 +128,80 @@ def test_the_composite_turn_answers_when_cbs_has_not(tight_swap, panda_roadmap):
     for options in ({"fallback": False, "composite_after": 1e-6}, {"composite_after": 1.0}):
         res, _ = plan(tight_swap, panda_roadmap, prioritized=False, time_limit=2.0, **options)
         assert "composite_trigger" not in res.extra and res.extra.get("method") != "composite rrtconnect"
+
+
+def beside_third(tight_swap, yaw: float, start: float, goal: float) -> Problem:
+    """tight_swap with a third Panda beside the pair, facing ``yaw``, which swings its
+    base joint from ``start`` to ``goal``."""
+    arms = [(a.robot, a.base) for a in tight_swap.world.arms]
+    world = World(arms + [(arms[0][0], se3([0.0, 0.75, 0], [0, 0, yaw]))], [])
+    return Problem(world, list(tight_swap.starts) + [pose(start)],
+                   list(tight_swap.goals) + [pose(goal)])
+
+
+def test_composite_rrtconnect_moves_only_the_given_arms(tight_swap):
+    p = beside_third(tight_swap, np.pi / 2, 0.4, -0.4)
+    ev = Evaluator(p.world, certified=True)
+    assert all(ev.arms_can_touch(i, 2) for i in (0, 1))
+    rest = p.starts[2]
+    info: dict = {}
+    paths = composite_rrtconnect(ev, p.starts, p.goals[:2] + [rest], seed=0, until=float("inf"),
+                                 info=info, moving=[0, 1])
+    assert paths is not None and len(paths) == 3 and len({len(q) for q in paths}) == 1
+    # The third arm rests: one configuration on every step, an obstacle to the others.
+    assert (paths[2] == rest).all()
+    for i in (0, 1):
+        assert np.array_equal(paths[i][0], p.starts[i]) and np.array_equal(paths[i][-1], p.goals[i])
+    assert certify_answer(ev, paths)
+    assert first_conflict(Evaluator(p.world, certified=True), paths) is None
+    # An arm that does not move must rest where it starts.
+    with pytest.raises(ValueError, match="arm 2 does not move"):
+        composite_rrtconnect(ev, p.starts, p.goals, seed=0, until=float("inf"), info={},
+                             moving=[0, 1])
+    # A composite end in collision: None at once, and why.
+    info = {}
+    facing = beside_third(tight_swap, -np.pi / 2, 0.4, 0.4)  # arm 2's hand where arm 1's goal is
+    ev = Evaluator(facing.world, certified=True)
+    assert composite_rrtconnect(ev, facing.starts, facing.goals[:2] + [facing.starts[2]], seed=0,
+                                until=float("inf"), info=info, moving=[0, 1]) is None
+    assert info == {"in_collision": "goal"}
+
+
+@pytest.mark.parametrize("yaw, start, goal, order", [
+    (np.pi / 2, 0.4, -0.4, "blockers first"),
+    # Arm 2's start is in the way of arm 1's goal: it moves first, out of the way.
+    (-np.pi / 2, 0.4, 1.8, "blockers last"),
+])
+def test_the_staged_turn_answers_when_prioritized_planning_fails(tight_swap, panda_roadmap,
+                                                                  monkeypatch, yaw, start, goal,
+                                                                  order):
+    # Prioritized planning that fails at once, stopped by arms 0 and 1 (as the real
+    # one does on the first problem, in 19 orders): the staged turn moves them alone,
+    # arm 2 resting, and plans arm 2 with them resting before or after.
+    import lazymapf.multi.cbs as cbs
+
+    def failed(n, *args, record, **kwargs):
+        record.update(orders_tried=1, searches=2, failed_arms=[[1, 2], [0, 1]])
+        return None
+
+    monkeypatch.setattr(cbs, "prioritized", failed)
+    p = beside_third(tight_swap, yaw, start, goal)
+    res, ev = plan(p, panda_roadmap, prioritized_from_arms=3, composite_after=1.0)
+    assert res.extra["method"] == "staged", res.extra
+    staged = res.extra["staged"]
+    assert staged["arms"] == [0, 1] and staged["order"] == order
+    assert_plan_shape(p, res)
+    assert_dense_valid(p.world, res, ev.resolution)
+    assert res.certified
+    # The stages: a step at which arms 0 and 1 are at their goals (first) or starts (last)
+    # and arm 2 rests at its start before it (first) or at its goal after it (last).
+    paths, first = res.paths, order == "blockers first"
+    rest = p.starts[2] if first else p.goals[2]
+    ends = p.goals if first else p.starts
+    still = [np.array_equal(q, rest) for q in paths[2]]
+    assert any(all(np.array_equal(paths[i][k], ends[i]) for i in (0, 1))
+               and all(still[:k + 1] if first else still[k:]) for k in range(len(still)))
+    # With the completion fallback off there is no staged turn.
+    res, _ = plan(p, panda_roadmap, time_limit=2.0, prioritized_from_arms=3, composite_after=1.0,
+                  fallback=False)
+    assert res.extra.get("method") != "staged" and "staged" not in res.extra

@@ -57,9 +57,23 @@ Many arms (settings of :class:`~lazymapf.settings.CBSSettings`):
     ``"prioritized"``) and why the fallback ran (``extra["prioritized_trigger"]``).
     With ``prioritized=False`` (and ``composite_after = 1``) every answer at
     eps = 1 is optimal.
+The staged turn
+    With the completion fallback on, when the prioritized turn finds no order,
+    the (up to) two arms its orders stopped on most (its ``failed_arms``) get
+    half of the time left (``STAGED_SHARE``) to move alone: by RRT-Connect in
+    their composite space with the other arms resting at their starts, then
+    the others by CBS (this planner, without the staged and composite turns)
+    with those two resting at their goals; or the other way round, the others
+    first with the two resting at their starts (:meth:`ConflictBasedSearch._staged`).
+    Two arms that block each other in every priority order can often pass each
+    other while the rest keep still. On the held-out scenes it answered two
+    6-10 arm problems that no other turn answered within 15 s, and the four that
+    only the composite turn answered (benchmarks/README.md, issue 18, session
+    10). Its answer is ``extra["method"] = "staged"``, with the ``staged``
+    record (the arms, the order that answered, each order's stages).
 ``composite_after``
     Default 0.2. With the completion fallback on, once that share of the time
-    limit has passed without an answer (and after the prioritized turn),
+    limit has passed without an answer (and after the prioritized and staged turns),
     RRT-Connect in the composite space of all arms
     (:func:`lazymapf.completion.composite_rrtconnect`, certified checks) gets
     ``COMPOSITE_SHARE`` (3/4) of the time left, then CBS resumes. Its answer
@@ -108,6 +122,12 @@ FALLBACK_SHARE = 0.5
 FEW_ARMS_FALLBACK_SHARE = 0.25
 # Of the time left when the composite turn comes, its share (CBS resumes after it).
 COMPOSITE_SHARE = 0.75
+# Of the time left when the staged turn comes, its share; of that, the blockers'
+# RRT-Connect search takes at most STAGED_COMPOSITE_SHARE (the others' CBS the rest).
+STAGED_SHARE = 0.5
+STAGED_COMPOSITE_SHARE = 2 / 3
+# The staged turn moves the arms prioritized planning stopped on most: this many.
+STAGED_ARMS = 2
 
 
 @dataclass
@@ -178,7 +198,8 @@ class ConflictBasedSearch(Planner):
         prepare_heuristic(self.roadmaps, settings.heuristic)
 
     def _solve(self, problem: Problem, evaluator: Evaluator, settings: CBSSettings,
-               deadline: float) -> Outcome:
+               deadline: float, staged: bool = True) -> Outcome:
+        # ``staged``: whether the staged turn may run (not in the staged turn's own CBS).
         stats = Stats()
         focal_w = settings.focal_w
         wait_cost = settings.wait_cost
@@ -223,7 +244,7 @@ class ConflictBasedSearch(Planner):
         turns: dict = {}  # what a prioritized or composite turn that found nothing did
         try:
             status, best = self._search(problem, evaluator, settings, solve, stats, focal_w, deadline,
-                                        turns, around)
+                                        turns, around, staged)
         except OutOfTime:
             status = Status.TIMEOUT
         extra = completion_extra([roots[i] for i in sorted(roots)])
@@ -231,9 +252,11 @@ class ConflictBasedSearch(Planner):
             extra.update(turns)
             if "reason" not in extra:
                 extra["reason"] = _ct_reason(status, stats, settings)
+                names = [arm.robot.name for arm in evaluator.world.arms]
                 if turns.get("prioritized"):
-                    names = [arm.robot.name for arm in evaluator.world.arms]
                     extra["reason"] += "; " + _prioritized_clause(turns, names)
+                if turns.get("staged"):
+                    extra["reason"] += "; " + _staged_clause(turns["staged"], names)
             elif status is Status.TIMEOUT:  # in a root search (roots run in arm order)
                 solved = sum(out.result.solved for out in roots.values())
                 extra["reason"] += f" ({solved} of {problem.num_arms} arms had found a path)"
@@ -251,7 +274,7 @@ class ConflictBasedSearch(Planner):
         return Outcome(Status.SOLVED, paths, stats, extra)
 
     def _search(self, problem, evaluator, settings, solve, stats, focal_w, deadline, turns,
-                around=None):
+                around=None, staged=True):
         """Best-first search of the constraint tree; returns (status, CTNode or None).
 
         The node's ``extra`` says which method produced it (and why the fallback ran);
@@ -322,6 +345,12 @@ class ConflictBasedSearch(Planner):
                     share = FALLBACK_SHARE if many else FEW_ARMS_FALLBACK_SHARE
                     ctx.until = now + share * (deadline - now)
                     found = self._fallback(node, ctx, settings, ctx.until, trigger, turns)
+                    if found is None and staged:
+                        blockers = self._blockers(problem, settings, turns)
+                        if blockers:
+                            now = time.perf_counter()
+                            found = self._staged(problem, evaluator, settings, blockers,
+                                                 now + STAGED_SHARE * (deadline - now), turns, stats)
                     ctx.until = composite_at
                     if found is not None:
                         return Status.SOLVED, found
@@ -460,6 +489,80 @@ class ConflictBasedSearch(Planner):
         cost = float(sum(path_length(p) for p in paths))
         return CTNode((), (), cost, extra={"method": "composite rrtconnect", **info}, paths=paths)
 
+    def _blockers(self, problem: Problem, settings: CBSSettings, turns: dict) -> list[int]:
+        """The arms the staged turn moves alone: the :data:`STAGED_ARMS` that the failed
+        prioritized turn stopped on most, if they are fewer than all arms; [] for no turn
+        (among moving obstacles, or with the completion fallback off)."""
+        if self.external_conflicts is not None or Completion.from_settings(settings).method == "off":
+            return []
+        failed = turns.get("prioritized", {}).get("failed_arms", [])
+        blockers = sorted(a for a, _ in failed[:STAGED_ARMS])
+        return blockers if 0 < len(blockers) < problem.num_arms else []
+
+    def _staged(self, problem: Problem, evaluator: Evaluator, settings: CBSSettings,
+                blockers: list[int], until: float, turns: dict, stats: Stats) -> CTNode | None:
+        """The staged turn, until ``until``: two stages one after the other, in one of
+        two orders. Blockers first: ``blockers`` move alone, by RRT-Connect in their
+        composite space (:func:`composite_rrtconnect`, certified) with the other arms
+        resting at their starts, then the others plan by CBS (this planner, without
+        this turn) with the blockers resting at their goals, free to step aside and
+        come back. Blockers last: the others first, the blockers resting at their
+        starts, then the blockers with the others at their goals.
+
+        Arms that block each other in every priority order (prioritized planning's
+        ``failed_arms``) are often free to pass each other once the rest keep still,
+        and the rest find their way once the two are out of the way. None (and the
+        turn's record in ``turns``) when neither order finds an answer in time.
+        """
+        t0 = time.perf_counter()
+        n = problem.num_arms
+        moving = set(blockers)
+        record: dict = {"arms": list(blockers), "orders": []}
+        for first in (True, False):
+            now = time.perf_counter()
+            if now >= until:
+                break
+            # Where the others rest while the blockers move, and the blockers while the others do.
+            others_at = problem.starts if first else problem.goals
+            blockers_at = problem.goals if first else problem.starts
+            info: dict = {}
+            entry = {"order": "blockers first" if first else "blockers last", "composite": info}
+            record["orders"].append(entry)
+            stage_end = now + STAGED_COMPOSITE_SHARE * (until - now)
+            moved = composite_rrtconnect(
+                evaluator, [problem.starts[i] if i in moving else others_at[i] for i in range(n)],
+                [problem.goals[i] if i in moving else others_at[i] for i in range(n)],
+                seed=settings.seed, until=stage_end, info=info, moving=blockers)
+            if moved is None:
+                entry["failed"] = "blockers"
+                if "in_collision" not in info:
+                    break  # out of time: the other order's search is no easier, and has less
+                continue
+            rest = Problem(problem.world,
+                           [blockers_at[i] if i in moving and first else problem.starts[i]
+                            for i in range(n)],
+                           [blockers_at[i] if i in moving and not first else problem.goals[i]
+                            for i in range(n)])
+            left = until - time.perf_counter()
+            if left <= 0:
+                break
+            out = self._solve(rest, evaluator, settings.replace(time_limit=left, composite_after=1.0),
+                              until, staged=False)
+            stats.add(out.stats)
+            entry["others"] = out.extra.get("method") if out.status is Status.SOLVED else out.status.value
+            if out.status is not Status.SOLVED:
+                entry["failed"] = "others"
+                continue
+            stages = (moved, out.paths) if first else (out.paths, moved)
+            paths = [np.concatenate([a, b[1:]]) for a, b in zip(*stages)]
+            record["order"] = entry["order"]
+            record["time_s"] = round(time.perf_counter() - t0, 4)
+            cost = float(sum(path_length(p) for p in paths))
+            return CTNode((), (), cost, extra={"method": "staged", "staged": record}, paths=paths)
+        record["time_s"] = round(time.perf_counter() - t0, 4)
+        turns["staged"] = record
+        return None
+
     def _external(self, node: CTNode) -> dict[int, ConstraintSet]:
         """New constraint sets for the arms whose paths have external conflicts."""
         changes = {}
@@ -555,6 +658,15 @@ def _prioritized_clause(turns: dict, names: list[str]) -> str:
         text += ", stopped by " + ", ".join(
             f"arm {a + 1} ({names[a]}) {c} time{'s' if c != 1 else ''}" for a, c in failed)
     return text
+
+
+def _staged_clause(record: dict, names: list[str]) -> str:
+    """What a staged turn that found nothing tried (``record`` as :meth:`_staged` fills it)."""
+    arms = " and ".join(f"arm {a + 1} ({names[a]})" for a in record["arms"])
+    tried = ", ".join(f"{e['order']}: {'their' if e.get('failed') == 'blockers' else 'the others'}"
+                      f" stage failed" for e in record["orders"] if e.get("failed"))
+    return f"moving {arms} alone found nothing in {record['time_s']:.1f} s" + (
+        f" ({tried})" if tried else "")
 
 
 def _honours(vertices: list[int], cs: ConstraintSet) -> bool:
