@@ -83,7 +83,9 @@ a new round of the whole plan. RRT-Connect's own motions and states are checked
 certified.
 When CBS/CBLS find no answer on the grown graphs, :func:`composite_rrtconnect`
 (RRT-Connect in the composite space of all arms) gets a turn
-(``composite_after``, :mod:`lazymapf.multi.cbs`).
+(``composite_after``, :mod:`lazymapf.multi.cbs`), and before it, when
+prioritized planning fails, the staged turn runs it for the two arms that
+block each other, the others resting.
 
 When the deadline passes inside any step, the outcome is a timeout whose
 reason names the arm (:func:`solve_root` never lets the clock's
