@@ -70,7 +70,9 @@ steps instead:
    frontier of what the search reached (the reached vertices nearest the
    goal), in boxes that grow each round. After a suspected failure the
    fallback gets at most ``fallback_share`` of the time left and the search
-   then continues on whatever graph it has; after a proved one it gets all.
+   then continues on whatever graph it has (where it exhausts that graph, the
+   fallback runs again, on new trees, with all the time left: an exhausted
+   graph proves nothing of the arm's space); after a proved one it gets all.
 
 Among other arms (CBS/CBLS pass them as ``resting``), the rrtconnect fallback
 first looks for a path clear of them at their starts and goals, which CBS can
@@ -441,6 +443,14 @@ class _Root:
             res = self.run(None)[0]
             if res.solved:
                 return done(res)
+            if res.status is Status.NO_SOLUTION and time.perf_counter() < deadline:
+                # The grown graph is exhausted, which proves nothing of the arm's space:
+                # the fallback gets the time left (RRT-Connect on new trees).
+                res = (self._rrtconnect(deadline, seed=self.seed + 1)
+                       if completion.method == "rrtconnect" else self._densify(deadline, rec))
+                self.info["time_s"] = round(time.perf_counter() - started, 4)
+                if res.solved:
+                    return done(res)
         failed = f"{completion.method} found no path in {self.info['time_s']:.2f} s"
         status = Status.TIMEOUT if time.perf_counter() >= deadline else Status.NO_SOLUTION
         return done(SearchResult(status), f"{self.why}; {failed}")
@@ -459,7 +469,7 @@ class _Root:
         self.wall_reason = f"{self.who} has no path: {wall.text(start[wall.joint], goal[wall.joint])}"
         return True
 
-    def _rrtconnect(self, until: float) -> SearchResult:
+    def _rrtconnect(self, until: float, seed: int | None = None) -> SearchResult:
         """RRT-Connect's path added to the graph, then the search on the grown graph.
 
         Unless the wall test ran already, RRT-Connect pauses after ``wall_after``
@@ -471,8 +481,10 @@ class _Root:
         whose start attaches to no roadmap edge, 2273 CT nodes in 60 s). Each
         such check also checks the arm against every resting arm it can touch,
         so the pause comes after ``wall_after`` checks of either kind. Without
-        such a path (or a wall), any path, on new trees."""
+        such a path (or a wall), any path, on new trees. ``seed``: RRT-Connect's, by
+        default the plan's."""
         ev, arm, info = self.evaluator, self.arm, self.info
+        seed = self.seed if seed is None else seed
         after = None if self.wall_tested else self.completion.wall_after
         if self.resting:
             resting = [(k, r) for k, r in self.resting if ev.arms_can_touch(arm, k)]
@@ -504,7 +516,7 @@ class _Root:
             ends = self.graph.config(self.graph.start), self.graph.config(self.graph.goal)
             # A start or goal that meets a resting arm leaves no clear path: OMPL would
             # only go on sampling for a valid end until ``until`` (11 s in a mixed row).
-            chain = (_rrt_augment(self.graph, ev, arm, self.seed, until, info, pauses, on_pause,
+            chain = (_rrt_augment(self.graph, ev, arm, seed, until, info, pauses, on_pause,
                                   clear, clear_motion)
                      if all(clear(q) for q in ends) else None)
             if chain is None and "rrt" not in info:
@@ -514,9 +526,9 @@ class _Root:
                 info["rrt_clear"] = info.pop("rrt")
                 if not self.wall_tested and self.walled():  # the try ended before its pause
                     return SearchResult(Status.NO_SOLUTION)
-                chain = _rrt_augment(self.graph, ev, arm, self.seed, until, info)
+                chain = _rrt_augment(self.graph, ev, arm, seed, until, info)
         else:
-            chain = _rrt_augment(self.graph, ev, arm, self.seed, until, info, after,
+            chain = _rrt_augment(self.graph, ev, arm, seed, until, info, after,
                                  lambda: not self.walled())
         if chain is None:
             return SearchResult(Status.NO_SOLUTION)

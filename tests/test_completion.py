@@ -259,3 +259,40 @@ def test_fallback_off_from_the_cli_and_the_scene(how, tmp_path, monkeypatch):
     if how == "flag":
         assert main(argv) == 0
         assert json.loads(out.read_text())["fallback"][0]["method"] == "rrtconnect"
+
+
+def test_a_graph_exhausted_after_the_fallback_failed_gets_the_fallback_again(panda, monkeypatch):
+    """A suspected search whose fallback finds nothing in its share of time goes on on
+    the graph; where that graph is exhausted (which proves nothing of the arm's space)
+    RRT-Connect runs again, on new trees, with the time left: not a no_solution."""
+    import lazymapf.completion as completion
+    from lazymapf.roadmap import Roadmap
+    from lazymapf.world import World, make_obstacle, se3
+
+    q0 = np.array([-0.75, 0.3, 0, -1.8, 0, 2.0, 0.8])
+    q1, mid = q0.copy(), q0.copy()
+    q1[0], mid[0] = 0.75, 0.0
+    hand = World([(panda, se3([0, 0, 0]))], []).arms[0].frame_pose(mid, "panda_hand").translation
+    world = World([(panda, se3([0, 0, 0]))], [make_obstacle("sphere", se3(hand), radius=0.08)])
+    ev = Evaluator(world)
+    # A chain of roadmap vertices along the base joint, through the ball at its middle.
+    step = np.zeros(7)
+    step[0] = 0.05
+    chain = np.array([q0 + step, q0 + 2 * step, q1 - 2 * step, q1 - step])
+    rm = Roadmap.from_edges(chain, np.array([[0, 1], [1, 2], [2, 3]]), meta={"radius": 0.12})
+    assert not Evaluator(world).motion_valid(0, chain[1], chain[2])
+    seeds = []
+    real = completion._rrt_augment
+
+    def first_fails(graph, evaluator, arm, seed, until, info, *args, **kwargs):
+        seeds.append(seed)
+        if len(seeds) == 1:  # as if its share of time ran out
+            info["rrt"] = {"tree_vertices": 0, "motion_checks": 0}
+            return None
+        return real(graph, evaluator, arm, seed, until, info, *args, **kwargs)
+
+    monkeypatch.setattr(completion, "_rrt_augment", first_fails)
+    out = solve_root(QueryGraph(rm, [q0, q1]), ev, 0, leastar, deadline=time.perf_counter() + 30,
+                     completion=Completion(suspect_after=1))
+    assert out.fallback["trigger"] == "suspected"
+    assert out.result.solved and seeds == [0, 1], (out.result.status, out.reason, seeds)
