@@ -51,6 +51,14 @@ def _key(q: np.ndarray) -> bytes:
     return np.ascontiguousarray(q, dtype=np.float64).tobytes()
 
 
+def _make_room(cache: dict, size: int, adding: int = 1) -> None:
+    """Empty ``cache`` if ``adding`` more entries would take it past ``size``: its
+    entries are cheap to rebuild, and keeping the recent ones would cost more
+    bookkeeping per lookup than the misses after a clear."""
+    if len(cache) + adding > size:
+        cache.clear()
+
+
 class _Motion:
     """One arm's straight motion, as the filter tests it against the other arms."""
 
@@ -131,8 +139,7 @@ class ArmSpheres:
         k0, k1 = _key(q0), _key(q1)
         rec = self._motions.get((k0, k1))
         if rec is None:
-            if len(self._motions) >= _MOTIONS_KEPT:
-                self._motions.clear()
+            _make_room(self._motions, _MOTIONS_KEPT)
             c0 = self._cached(q0, k0)
             wait = k0 == k1
             c1 = c0 if wait else self._cached(q1, k1)
@@ -146,8 +153,7 @@ class ArmSpheres:
         c = self._cache.get(key)
         if c is None:
             c = self._place(q)
-            if len(self._cache) >= _CACHE_SIZE:
-                self._cache.clear()
+            _make_room(self._cache, _CACHE_SIZE)
             self._cache[key] = c
         return c
 
@@ -180,8 +186,7 @@ class ArmSpheres:
             if c is None and keys[j] not in missing:
                 missing[keys[j]] = j
         if missing:
-            if len(cache) + len(missing) > _CACHE_SIZE:
-                cache.clear()
+            _make_room(cache, _CACHE_SIZE, len(missing))
             rows = list(missing.values())
             for j, c in zip(rows, self.place_many(Q[rows])):
                 cache[keys[j]] = c
