@@ -68,7 +68,7 @@ The staged turn
     Two arms that block each other in every priority order can often pass each
     other while the rest keep still. On the held-out scenes it answered two
     6-10 arm problems that no other turn answered within 15 s, and the four that
-    only the composite turn answered (benchmarks/README.md, issue 18, session
+    only the composite turn answered (benchmarks/README.md, issue 15, session
     10). Its answer is ``extra["method"] = "staged"``, with the ``staged``
     record (the arms, the order that answered, each order's stages).
 ``composite_after``
