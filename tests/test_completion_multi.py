@@ -167,21 +167,24 @@ def test_composite_rrtconnect_moves_only_the_given_arms(tight_swap):
     assert info == {"in_collision": "goal"}
 
 
-@pytest.mark.parametrize("yaw, start, goal, order", [
-    (np.pi / 2, 0.4, -0.4, "blockers first"),
+@pytest.mark.parametrize("yaw, start, goal, failed_arms, order", [
+    (np.pi / 2, 0.4, -0.4, [[1, 2], [0, 1]], "blockers first"),
     # Arm 2's start is in the way of arm 1's goal: it moves first, out of the way.
-    (-np.pi / 2, 0.4, 1.8, "blockers last"),
+    (-np.pi / 2, 0.4, 1.8, [[1, 2], [0, 1]], "blockers last"),
+    # One arm stopped every order: it moves alone, the two others after it.
+    (np.pi / 2, 0.4, -0.4, [[1, 2]], "blockers first"),
 ])
 def test_the_staged_turn_answers_when_prioritized_planning_fails(tight_swap, panda_roadmap,
                                                                   monkeypatch, yaw, start, goal,
-                                                                  order):
+                                                                  failed_arms, order):
     # Prioritized planning that fails at once, stopped by arms 0 and 1 (as the real
-    # one does on the first problem, in 19 orders): the staged turn moves them alone,
-    # arm 2 resting, and plans arm 2 with them resting before or after.
+    # one does on the first problem, in 19 orders) or by arm 1 alone: the staged turn
+    # moves them alone, the others resting, and plans the others with them resting
+    # before or after.
     import lazymapf.multi.cbs as cbs
 
     def failed(n, *args, record, **kwargs):
-        record.update(orders_tried=1, searches=2, failed_arms=[[1, 2], [0, 1]])
+        record.update(orders_tried=1, searches=2, failed_arms=failed_arms)
         return None
 
     monkeypatch.setattr(cbs, "prioritized", failed)
@@ -189,17 +192,20 @@ def test_the_staged_turn_answers_when_prioritized_planning_fails(tight_swap, pan
     res, ev = plan(p, panda_roadmap, prioritized_from_arms=3, composite_after=1.0)
     assert res.extra["method"] == "staged", res.extra
     staged = res.extra["staged"]
-    assert staged["arms"] == [0, 1] and staged["order"] == order
+    blockers = sorted(a for a, _ in failed_arms)
+    others = [i for i in range(3) if i not in blockers]
+    assert staged["arms"] == blockers and staged["order"] == order
     assert_plan_shape(p, res)
     assert_dense_valid(p.world, res, ev.resolution)
     assert res.certified
-    # The stages: a step at which arms 0 and 1 are at their goals (first) or starts (last)
-    # and arm 2 rests at its start before it (first) or at its goal after it (last).
+    # The stages: a step at which the blockers are at their goals (first) or starts (last)
+    # and the others rest at their starts before it (first) or at their goals after it.
     paths, first = res.paths, order == "blockers first"
-    rest = p.starts[2] if first else p.goals[2]
     ends = p.goals if first else p.starts
-    still = [np.array_equal(q, rest) for q in paths[2]]
-    assert any(all(np.array_equal(paths[i][k], ends[i]) for i in (0, 1))
+    rests = p.starts if first else p.goals
+    still = [all(np.array_equal(paths[i][k], rests[i]) for i in others)
+             for k in range(len(paths[0]))]
+    assert any(all(np.array_equal(paths[i][k], ends[i]) for i in blockers)
                and all(still[:k + 1] if first else still[k:]) for k in range(len(still)))
     # With the completion fallback off there is no staged turn.
     res, _ = plan(p, panda_roadmap, time_limit=2.0, prioritized_from_arms=3, composite_after=1.0,
