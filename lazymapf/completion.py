@@ -648,14 +648,16 @@ def completion_extra(outcomes: list[RootOutcome]) -> dict:
 
 def composite_rrtconnect(evaluator: Evaluator, starts: list[np.ndarray], goals: list[np.ndarray],
                          *, seed: int, until: float, info: dict,
-                         moving: Sequence[int] | None = None) -> list[np.ndarray] | None:
+                         moving: Sequence[int] | None = None,
+                         max_checks: int | None = None) -> list[np.ndarray] | None:
     """All arms at once: RRT-Connect in the composite joint space, as the baseline plans,
     returning one (K, dof_i) path per arm (every arm moving on every step) or None.
 
     ``moving``: the arms that plan (default all); every other arm rests at its
     start, which must be its goal, and is an obstacle to them (its path repeats
     that configuration). The staged turn of :mod:`lazymapf.multi.cbs` moves two
-    arms that block each other this way, the others held still.
+    arms that block each other this way, the others held still. ``max_checks``:
+    give up after that many composite motion checks (``info["paused"]``).
 
     States and motions are checked by the checks a CBS answer is judged by: each
     arm's ``config_valid`` / ``motion_valid`` and ``pair_config_valid`` /
@@ -716,8 +718,9 @@ def composite_rrtconnect(evaluator: Evaluator, starts: list[np.ndarray], goals: 
                 info["in_collision"] = end
                 return None
         out = rrt_connect(lower, upper, start, goal, state_free, step_free,
-                          seed=seed, deadline=until)
-    info.update({k: out.info[k] for k in ("motion_checks", "tree_vertices") if k in out.info})
+                          seed=seed, deadline=until, pause_after=max_checks)
+    info.update({k: out.info[k] for k in ("motion_checks", "tree_vertices", "paused")
+                 if k in out.info})
     if not out.solved:
         return None
     planned = dict(zip(arms, np.split(out.states, cuts, axis=1)))

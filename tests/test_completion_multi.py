@@ -154,6 +154,12 @@ def test_composite_rrtconnect_moves_only_the_given_arms(tight_swap):
         assert np.array_equal(paths[i][0], p.starts[i]) and np.array_equal(paths[i][-1], p.goals[i])
     assert certify_answer(ev, paths)
     assert first_conflict(Evaluator(p.world, certified=True), paths) is None
+    # A bound on the composite motion checks: None after them, and why.
+    info = {}
+    assert composite_rrtconnect(Evaluator(p.world, certified=True), p.starts, p.goals[:2] + [rest],
+                                seed=0, until=float("inf"), info=info, moving=[0, 1],
+                                max_checks=1) is None
+    assert info["paused"] and info["motion_checks"] == 1
     # An arm that does not move must rest where it starts.
     with pytest.raises(ValueError, match="arm 2 does not move"):
         composite_rrtconnect(ev, p.starts, p.goals, seed=0, until=float("inf"), info={},
@@ -211,3 +217,36 @@ def test_the_staged_turn_answers_when_prioritized_planning_fails(tight_swap, pan
     res, _ = plan(p, panda_roadmap, time_limit=2.0, prioritized_from_arms=3, composite_after=1.0,
                   fallback=False)
     assert res.extra.get("method") != "staged" and "staged" not in res.extra
+
+
+def test_the_staged_turn_probes_both_orders_before_it_spends_its_time(tight_swap, panda_roadmap,
+                                                                       monkeypatch):
+    # The blockers' search with the others at their starts never ends (as if it were
+    # hard); the other order's is easy. The first round's short probes find the easy
+    # one, instead of spending the turn on the hard one.
+    import lazymapf.multi.cbs as cbs
+
+    def failed(n, *args, record, **kwargs):
+        record.update(orders_tried=1, searches=2, failed_arms=[[1, 2], [0, 1]])
+        return None
+
+    p = beside_third(tight_swap, np.pi / 2, 0.4, -0.4)
+    real = cbs.composite_rrtconnect
+    calls = []
+
+    def hard_first(evaluator, starts, goals, *, info, max_checks=None, **kwargs):
+        first = np.array_equal(starts[2], p.starts[2])
+        calls.append((first, max_checks))
+        if first:
+            info.update(motion_checks=max_checks or 10**6, paused=max_checks is not None)
+            return None
+        return real(evaluator, starts, goals, info=info, max_checks=max_checks, **kwargs)
+
+    monkeypatch.setattr(cbs, "prioritized", failed)
+    monkeypatch.setattr(cbs, "composite_rrtconnect", hard_first)
+    res, ev = plan(p, panda_roadmap, time_limit=30.0, prioritized_from_arms=3, composite_after=1.0)
+    assert res.extra["method"] == "staged", res.extra
+    assert res.extra["staged"]["order"] == "blockers last"
+    assert calls == [(True, cbs.STAGED_PROBE), (False, cbs.STAGED_PROBE)]
+    assert_plan_shape(p, res)
+    assert_dense_valid(p.world, res, ev.resolution)

@@ -128,6 +128,10 @@ STAGED_SHARE = 0.5
 STAGED_COMPOSITE_SHARE = 2 / 3
 # The staged turn moves the arms prioritized planning stopped on most: this many.
 STAGED_ARMS = 2
+# Composite motion checks each order's search for the blockers gets in a first round:
+# with the others resting at their starts or at their goals, one of the two is often
+# much the easier (a blocker's goal beside where another arm starts).
+STAGED_PROBE = 256
 
 
 @dataclass
@@ -518,47 +522,60 @@ class ConflictBasedSearch(Planner):
         n = problem.num_arms
         moving = set(blockers)
         record: dict = {"arms": list(blockers), "orders": []}
-        for first in (True, False):
-            now = time.perf_counter()
-            if now >= until:
-                break
-            # Where the others rest while the blockers move, and the blockers while the others do.
-            others_at = problem.starts if first else problem.goals
-            blockers_at = problem.goals if first else problem.starts
-            info: dict = {}
-            entry = {"order": "blockers first" if first else "blockers last", "composite": info}
-            record["orders"].append(entry)
-            stage_end = now + STAGED_COMPOSITE_SHARE * (until - now)
-            moved = composite_rrtconnect(
-                evaluator, [problem.starts[i] if i in moving else others_at[i] for i in range(n)],
-                [problem.goals[i] if i in moving else others_at[i] for i in range(n)],
-                seed=settings.seed, until=stage_end, info=info, moving=blockers)
-            if moved is None:
-                entry["failed"] = "blockers"
-                if "in_collision" not in info:
-                    break  # out of time: the other order's search is no easier, and has less
-                continue
-            rest = Problem(problem.world,
-                           [blockers_at[i] if i in moving and first else problem.starts[i]
-                            for i in range(n)],
-                           [blockers_at[i] if i in moving and not first else problem.goals[i]
-                            for i in range(n)])
-            left = until - time.perf_counter()
-            if left <= 0:
-                break
-            out = self._solve(rest, evaluator, settings.replace(time_limit=left, composite_after=1.0),
-                              until, staged=False)
-            stats.add(out.stats)
-            entry["others"] = out.extra.get("method") if out.status is Status.SOLVED else out.status.value
-            if out.status is not Status.SOLVED:
-                entry["failed"] = "others"
-                continue
-            stages = (moved, out.paths) if first else (out.paths, moved)
-            paths = [np.concatenate([a, b[1:]]) for a, b in zip(*stages)]
-            record["order"] = entry["order"]
-            record["time_s"] = round(time.perf_counter() - t0, 4)
-            cost = float(sum(path_length(p) for p in paths))
-            return CTNode((), (), cost, extra={"method": "staged", "staged": record}, paths=paths)
+        ruled_out: set[bool] = set()  # orders with no answer to find (in collision, or the others')
+        # Round one probes both orders with STAGED_PROBE checks each; round two gives the
+        # first order left STAGED_COMPOSITE_SHARE of the time, then the other what is left.
+        for probe in (STAGED_PROBE, None):
+            for first in (True, False):
+                now = time.perf_counter()
+                if now >= until:
+                    break
+                if first in ruled_out:
+                    continue
+                # Where the others rest while the blockers move, and the blockers while the
+                # others do.
+                others_at = problem.starts if first else problem.goals
+                blockers_at = problem.goals if first else problem.starts
+                info: dict = {}
+                entry = {"order": "blockers first" if first else "blockers last", "composite": info}
+                record["orders"].append(entry)
+                stage_end = now + STAGED_COMPOSITE_SHARE * (until - now)
+                moved = composite_rrtconnect(
+                    evaluator, [problem.starts[i] if i in moving else others_at[i] for i in range(n)],
+                    [problem.goals[i] if i in moving else others_at[i] for i in range(n)],
+                    seed=settings.seed, until=stage_end, info=info, moving=blockers,
+                    max_checks=probe)
+                if moved is None:
+                    entry["failed"] = "blockers"
+                    if "in_collision" in info:
+                        ruled_out.add(first)
+                    elif probe is None:
+                        break  # out of time: the other order's search has less, and was probed
+                    continue
+                rest = Problem(problem.world,
+                               [blockers_at[i] if i in moving and first else problem.starts[i]
+                                for i in range(n)],
+                               [blockers_at[i] if i in moving and not first else problem.goals[i]
+                                for i in range(n)])
+                left = until - time.perf_counter()
+                if left <= 0:
+                    break
+                out = self._solve(rest, evaluator,
+                                  settings.replace(time_limit=left, composite_after=1.0),
+                                  until, staged=False)
+                stats.add(out.stats)
+                entry["others"] = (out.extra.get("method") if out.status is Status.SOLVED
+                                   else out.status.value)
+                if out.status is not Status.SOLVED:
+                    entry["failed"] = "others"
+                    ruled_out.add(first)
+                    continue
+                stages = (moved, out.paths) if first else (out.paths, moved)
+                paths = [np.concatenate([a, b[1:]]) for a, b in zip(*stages)]
+                record["order"] = entry["order"]
+                record["time_s"] = round(time.perf_counter() - t0, 4)
+                cost = float(sum(path_length(p) for p in paths))
+                return CTNode((), (), cost, extra={"method": "staged", "staged": record}, paths=paths)
         record["time_s"] = round(time.perf_counter() - t0, 4)
         turns["staged"] = record
         return None
@@ -663,8 +680,9 @@ def _prioritized_clause(turns: dict, names: list[str]) -> str:
 def _staged_clause(record: dict, names: list[str]) -> str:
     """What a staged turn that found nothing tried (``record`` as :meth:`_staged` fills it)."""
     arms = " and ".join(f"arm {a + 1} ({names[a]})" for a in record["arms"])
-    tried = ", ".join(f"{e['order']}: {'their' if e.get('failed') == 'blockers' else 'the others'}"
-                      f" stage failed" for e in record["orders"] if e.get("failed"))
+    last = {e["order"]: e["failed"] for e in record["orders"] if e.get("failed")}
+    tried = ", ".join(f"{order}: {'their' if failed == 'blockers' else 'the others'} stage failed"
+                      for order, failed in last.items())
     return f"moving {arms} alone found nothing in {record['time_s']:.1f} s" + (
         f" ({tried})" if tried else "")
 
