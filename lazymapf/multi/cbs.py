@@ -65,11 +65,12 @@ The staged turn
     the others by CBS (this planner, without the staged and composite turns)
     with those two resting at their goals; or the other way round, the others
     first with the two resting at their starts (:meth:`ConflictBasedSearch._staged`).
-    Two arms that block each other in every priority order can often pass each
-    other while the rest keep still. On the held-out scenes it answered two
-    6-10 arm problems that no other turn answered within 15 s, and the four that
-    only the composite turn answered (benchmarks/README.md, issue 15, session
-    10). Its answer is ``extra["method"] = "staged"``, with the ``staged``
+    Both orders' searches for the two get ``STAGED_PROBE`` composite checks
+    first, as one of them is often much the easier. Two arms that block each
+    other in every priority order can often pass each other while the rest
+    keep still. On the held-out scenes it answered four 3-10 arm problems that
+    no other turn answered within 15 s, and the four that only the composite
+    turn answered (benchmarks/README.md, issue 15, session 10). Its answer is ``extra["method"] = "staged"``, with the ``staged``
     record (the arms, the order that answered, each order's stages).
 ``composite_after``
     Default 0.2. With the completion fallback on, once that share of the time
