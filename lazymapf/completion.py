@@ -71,7 +71,7 @@ steps instead:
    goal), in boxes that grow each round. After a suspected failure the
    fallback gets at most ``fallback_share`` of the time left and the search
    then continues on whatever graph it has (where it exhausts that graph, the
-   fallback runs again, on new trees, with all the time left: an exhausted
+   fallback runs again, on new trees or samples, with all the time left: an exhausted
    graph proves nothing of the arm's space); after a proved one it gets all.
 
 Among other arms (CBS/CBLS pass them as ``resting``), the rrtconnect fallback
@@ -429,28 +429,25 @@ class _Root:
         until = deadline if proved else min(deadline, started + completion.fallback_share * (deadline - started))
         self.info.update(arm=self.arm, method=completion.method,
                          trigger="proved" if proved else "suspected")
-        if completion.method == "rrtconnect":
-            res = self._rrtconnect(until)
-        else:
-            res = self._densify(until, rec)
-        self.info["time_s"] = round(time.perf_counter() - started, 4)
+
+        def fallback(until: float, seed: int) -> SearchResult:
+            res = (self._rrtconnect(until, seed) if completion.method == "rrtconnect"
+                   else self._densify(until, rec, seed))
+            self.info["time_s"] = round(time.perf_counter() - started, 4)
+            return res
+
+        res = fallback(until, self.seed)
+        if not res.solved and not self.wall_reason and not proved:
+            # The fallback did not find a way in its share of time: the search goes on.
+            res = self.run(None)[0]
+            if res.status is Status.NO_SOLUTION and time.perf_counter() < deadline:
+                # The grown graph is exhausted, which proves nothing of the arm's space:
+                # the fallback gets the time left (on new trees, or new samples).
+                res = fallback(deadline, self.seed + 1)
         if res.solved:
             return done(res)
         if self.wall_reason:
             return done(SearchResult(Status.NO_SOLUTION), self.wall_reason)
-        if not proved:
-            # The fallback did not find a way in its share of time: the search goes on.
-            res = self.run(None)[0]
-            if res.solved:
-                return done(res)
-            if res.status is Status.NO_SOLUTION and time.perf_counter() < deadline:
-                # The grown graph is exhausted, which proves nothing of the arm's space:
-                # the fallback gets the time left (RRT-Connect on new trees).
-                res = (self._rrtconnect(deadline, seed=self.seed + 1)
-                       if completion.method == "rrtconnect" else self._densify(deadline, rec))
-                self.info["time_s"] = round(time.perf_counter() - started, 4)
-                if res.solved:
-                    return done(res)
         failed = f"{completion.method} found no path in {self.info['time_s']:.2f} s"
         status = Status.TIMEOUT if time.perf_counter() >= deadline else Status.NO_SOLUTION
         return done(SearchResult(status), f"{self.why}; {failed}")
@@ -469,7 +466,7 @@ class _Root:
         self.wall_reason = f"{self.who} has no path: {wall.text(start[wall.joint], goal[wall.joint])}"
         return True
 
-    def _rrtconnect(self, until: float, seed: int | None = None) -> SearchResult:
+    def _rrtconnect(self, until: float, seed: int) -> SearchResult:
         """RRT-Connect's path added to the graph, then the search on the grown graph.
 
         Unless the wall test ran already, RRT-Connect pauses after ``wall_after``
@@ -481,10 +478,8 @@ class _Root:
         whose start attaches to no roadmap edge, 2273 CT nodes in 60 s). Each
         such check also checks the arm against every resting arm it can touch,
         so the pause comes after ``wall_after`` checks of either kind. Without
-        such a path (or a wall), any path, on new trees. ``seed``: RRT-Connect's, by
-        default the plan's."""
+        such a path (or a wall), any path, on new trees. ``seed``: RRT-Connect's."""
         ev, arm, info = self.evaluator, self.arm, self.info
-        seed = self.seed if seed is None else seed
         after = None if self.wall_tested else self.completion.wall_after
         if self.resting:
             resting = [(k, r) for k, r in self.resting if ev.arms_can_touch(arm, k)]
@@ -545,11 +540,12 @@ class _Root:
             self.info["answer"] = "sampled path"
         return res
 
-    def _densify(self, until: float, rec: _Recorder) -> SearchResult:
-        """Rounds of local samples around start, goal and the search's frontier."""
+    def _densify(self, until: float, rec: _Recorder, seed: int) -> SearchResult:
+        """Rounds of local samples around start, goal and the search's frontier
+        (``seed``: the samples')."""
         graph, completion, arm = self.graph, self.completion, self.arm
         robot = self.evaluator.world.arms[arm].robot
-        rng = np.random.default_rng(self.seed * 1009 + arm)
+        rng = np.random.default_rng(seed * 1009 + arm)
         dof = robot.dof
         goal_q = graph.config(graph.goal)
         # Half-width whose mean L1 offset is the connection radius: samples link to the centre's neighbours.
