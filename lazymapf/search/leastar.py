@@ -9,7 +9,7 @@ from ..result import SearchResult, Stats, Status
 from .keys import TIE_RTOL
 from .plain import leastar_plain, plain_result, run_head
 from .protocol import Deadline, EdgeMemo, EdgeValid, SearchGraph
-from .spacetime import DEAD, NEVER, Constraints, Labels
+from .spacetime import DEAD, Constraints, Labels
 
 
 def leastar(graph: SearchGraph, valid: EdgeValid, eps: float = 1.0,
@@ -64,10 +64,9 @@ def leastar_core(graph: SearchGraph, valid: EdgeValid, eps: float,
     # vertices with move constraints; every other vertex tests ``waits`` alone.
     special = {v: xs.union(waits) for v, xs in st.moves_out.items()}
     # From this arrival on only a move to the goal can still meet the deadline.
-    latest = NEVER if st.arrive_by is None else st.arrive_by - 1
+    latest = st.accept_by - 1
     # Labels.accepts for a new label at x arrived at a1: x == goal, goal_from <= a1 <= accept_by.
-    goal_from = st.goal_from
-    accept_by = NEVER if st.arrive_by is None else st.arrive_by
+    goal_from, accept_by = st.goal_from, st.accept_by
 
     def expand(lid: int, v: int, a: int, gs: float, fs: float) -> None:
         """Queue the out-edges of label ``lid`` (at ``v``, arrived at ``a``, cost

@@ -95,6 +95,7 @@ class SpaceTime:
     """The constraints of one query, indexed for the successor rule and goal test."""
 
     __slots__ = (
+        "accept_by",
         "arrive_by",
         "blocked_forever",
         "goal",
@@ -150,11 +151,13 @@ class SpaceTime:
         gw = self.waits.get(goal)
         # Earliest arrival time at the goal after which the arm may wait forever.
         self.goal_from = NEVER if (goal, goal) in forever else (gw[-1] + 1 if gw else 0)
+        # Latest arrival at the goal that ends the plan: an arrival a is accepted when
+        # goal_from <= a <= accept_by (Labels.accepts, and LEA*'s loop inline).
+        self.accept_by = NEVER if self.arrive_by is None else self.arrive_by
         # No arrival can end the plan: the goal may never be waited at for good, or
         # only after the deadline (CBS gives an arm at its goal both a goal wait and
         # an arrival deadline on different branches; a node can inherit both).
-        self.hopeless = self.goal_from == NEVER or (self.arrive_by is not None
-                                                    and self.goal_from > self.arrive_by)
+        self.hopeless = self.goal_from == NEVER or self.goal_from > self.accept_by
 
     def interval(self, v: int, a: int) -> int:
         """Id of v's safe interval containing time a.
@@ -290,7 +293,7 @@ class Labels:
         """Is label ``lid`` an acceptable end of the plan (goal, late enough)?"""
         r = self.rec[lid]
         st = self.st
-        return r[0] == st.goal and r[1] >= st.goal_from and (st.arrive_by is None or r[1] <= st.arrive_by)
+        return r[0] == st.goal and st.goal_from <= r[1] <= st.accept_by
 
     def dominated(self, iv: int, a: int, g: float) -> bool:
         """Does a live label in interval ``iv`` arrive no later than a at no higher cost?"""
