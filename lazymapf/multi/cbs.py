@@ -467,12 +467,16 @@ class ConflictBasedSearch(Planner):
                       extra={"method": "prioritized", **info, "priority_order": found.order,
                              "priority_orders_tried": found.orders_tried})
 
+    def _sampling_turns(self, settings: CBSSettings) -> bool:
+        """May the turns that plan off the graphs by RRT-Connect (staged, composite) run?
+        Only with the completion fallback on, and not among moving obstacles, which
+        they do not see."""
+        return self.external_conflicts is None and Completion.from_settings(settings).method != "off"
+
     def _composite_at(self, problem: Problem, settings: CBSSettings, started: float) -> float | None:
-        """When the composite turn comes (None: never). Not among moving obstacles,
-        which RRT-Connect in the composite space does not see."""
+        """When the composite turn comes (None: never)."""
         if (settings.composite_after >= 1 or problem.num_arms < 2
-                or self.external_conflicts is not None
-                or Completion.from_settings(settings).method == "off"):
+                or not self._sampling_turns(settings)):
             return None
         return started + settings.composite_after * settings.time_limit
 
@@ -498,7 +502,7 @@ class ConflictBasedSearch(Planner):
         """The arms the staged turn moves alone: the :data:`STAGED_ARMS` that the failed
         prioritized turn stopped on most, if they are fewer than all arms; [] for no turn
         (among moving obstacles, or with the completion fallback off)."""
-        if self.external_conflicts is not None or Completion.from_settings(settings).method == "off":
+        if not self._sampling_turns(settings):
             return []
         failed = turns.get("prioritized", {}).get("failed_arms", [])
         blockers = sorted(a for a, _ in failed[:STAGED_ARMS])
