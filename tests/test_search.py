@@ -666,13 +666,14 @@ def test_successors_follow_the_general_rule(seed, k, ranges, deadline_slack, wai
     gr = toy.graph
     rng = np.random.default_rng(seed)
     items = set(random_constraints(toy, seed, k, False))
+    # Vertices with neighbours: a vertex drawn from all of them may have none, and a
+    # k = 1 draw then constrained no edge (seed 1237736).
+    linked = [v for v in range(gr.num_vertices) if len(gr.neighbors(v)[0])]
     for _ in range(k):  # constrained edges out of vertices with many other neighbours
-        u = int(rng.integers(0, gr.num_vertices))
-        nb = gr.neighbors(u)[0].tolist()
-        if nb:
-            x = int(rng.choice(nb))
-            items.add((u, x, int(rng.integers(0, 10)), FOREVER) if ranges else
-                      (u, x, int(rng.integers(0, 10))))
+        u = int(rng.choice(linked))
+        x = int(rng.choice(gr.neighbors(u)[0].tolist()))
+        items.add((u, x, int(rng.integers(0, 10)), FOREVER) if ranges else
+                  (u, x, int(rng.integers(0, 10))))
     by = None if deadline_slack is None else 6 + deadline_slack
     spt = SpaceTime(gr.num_vertices, gr.goal, ConstraintSet(frozenset(items), by), wait_cost)
     assert spt.moves_out
